@@ -5,6 +5,13 @@ os.replace while SIGINT, SIGTERM and SIGHUP wait. A file in the tree that is not
 wrote there (the programmer edited it on the controller and copied it back) is only replaced with
 `force`, and then kept as a backup first. The manifest, which `krlgen verify` reads, lives in
 `.krlgen/` at the top of the tree, away from `R1/` that is copied onto the controller.
+
+SIGKILL (or a power cut) cannot be held. So the staging folder, once complete, is renamed to
+`.krlgen/commit/` before the first file moves: that rename is the commit point. A build killed
+after it leaves the folder behind, and the next build finishes moving its files (the manifest
+last) before it starts; a build killed before it leaves the old tree and a staging folder that the
+next build removes. Staged files end in `.staged`, so `krlgen check DIR` does not take them for
+programs.
 """
 
 from __future__ import annotations
@@ -25,6 +32,8 @@ from krlgen import __version__
 STATE_DIR = ".krlgen"
 MANIFEST = f"{STATE_DIR}/manifest.json"
 BACKUP_DIR = f"{STATE_DIR}/backup"
+COMMIT_DIR = f"{STATE_DIR}/commit"
+STAGED_SUFFIX = ".staged"
 
 
 class OverwriteRefused(Exception):
@@ -41,6 +50,7 @@ class WriteReport:
     unchanged: list[Path] = field(default_factory=list)
     backups: list[tuple[Path, Path]] = field(default_factory=list)
     no_longer_built: list[Path] = field(default_factory=list)
+    finished: list[Path] = field(default_factory=list)  # files of an interrupted build
 
 
 def sha256(data: bytes) -> str:
@@ -77,6 +87,30 @@ def _write_synced(path: Path, data: bytes) -> None:
         os.fsync(f.fileno())
 
 
+def interrupted_commit(out_dir: Path) -> bool:
+    """Whether a build into `out_dir` was killed while moving its files into place, so that the
+    tree may be part old, part new until the next build finishes it."""
+    return (out_dir / COMMIT_DIR / "manifest.json").is_file()
+
+
+def _finish_commit(out_dir: Path) -> list[Path]:
+    """Move what is left in the commit folder into place, the manifest last, and remove the
+    folder; the program files moved."""
+    commit = out_dir / COMMIT_DIR
+    if not commit.is_dir():
+        return []
+    moved = []
+    for staged in sorted(commit.rglob("*" + STAGED_SUFFIX)):
+        target = out_dir / staged.relative_to(commit).with_suffix("")
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staged, target)
+        moved.append(target)
+    if (commit / "manifest.json").is_file():
+        os.replace(commit / "manifest.json", out_dir / MANIFEST)
+    shutil.rmtree(commit)
+    return moved
+
+
 def _backup_folder(out_dir: Path) -> Path:
     stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
     folder = out_dir / BACKUP_DIR / stamp
@@ -91,9 +125,13 @@ def write_tree(
     out_dir: Path, files: dict[str, bytes], cell_file: Path, force: bool = False
 ) -> WriteReport:
     """Write `files` ({relative path: bytes}) into `out_dir` with the manifest; see the module doc."""
+    with _signals_held():
+        finished = _finish_commit(out_dir)
+    for stale in (out_dir / STATE_DIR).glob("staging-*"):
+        shutil.rmtree(stale, ignore_errors=True)
     manifest = read_manifest(out_dir)
     known: dict = manifest.get("files", {})
-    report = WriteReport()
+    report = WriteReport(finished=finished)
     edited = []
     for rel, data in files.items():
         target = out_dir / rel
@@ -110,9 +148,10 @@ def write_tree(
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / STATE_DIR).mkdir(exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix="staging-", dir=out_dir / STATE_DIR))
+    changed = [rel for rel in files if out_dir / rel not in report.unchanged]
     try:
-        for rel, data in files.items():
-            _write_synced(staging / rel, data)
+        for rel in changed:
+            _write_synced(staging / (rel + STAGED_SUFFIX), files[rel])
         new_manifest = {
             "krlgen": __version__,
             "cell_file": str(cell_file.resolve()),
@@ -130,14 +169,9 @@ def write_tree(
                 shutil.copy2(target, backup)
                 report.backups.append((target, backup))
         with _signals_held():
-            for rel in files:
-                target = out_dir / rel
-                if target in report.unchanged:
-                    continue
-                target.parent.mkdir(parents=True, exist_ok=True)
-                os.replace(staging / rel, target)
-                report.written.append(target)
-            os.replace(staging / "manifest.json", out_dir / MANIFEST)
+            os.replace(staging, out_dir / COMMIT_DIR)  # the commit point
+            _finish_commit(out_dir)
+        report.written = [out_dir / rel for rel in changed]
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     report.no_longer_built = [
