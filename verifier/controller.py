@@ -76,6 +76,7 @@ class Controller(SystemState, MotionStatements):
         input_delay_s: float = 0.002,
         statement_budget: int = 100_000,
         trace: bool = False,
+        coverage: bool = False,
     ):
         self.model = model
         self.profile = profile
@@ -86,6 +87,8 @@ class Controller(SystemState, MotionStatements):
         self.time_s = 0.0
         self.events: list[dict] = []
         self.trace_lines: list[dict] | None = [] if trace else None
+        # (file, line) -> how often its statement ran; None keeps the tick cost unchanged.
+        self.lines_run: dict[tuple[str, int], int] | None = {} if coverage else None
         self.tick_hooks: list[Callable[[Controller], None]] = []
         self._constants = Interpreter(_Types(predefined_types()), self)
         self.program = Program(tree, self.const_eval)
@@ -264,7 +267,10 @@ class Controller(SystemState, MotionStatements):
     # ------------------------------------------------------------------ running
 
     def trace(self, frame: Frame, stmt: ast.Statement) -> None:
-        self.last_statement = (frame.module.file, stmt.line)
+        where = (frame.module.file, stmt.line)
+        self.last_statement = where
+        if self.lines_run is not None:
+            self.lines_run[where] = self.lines_run.get(where, 0) + 1
         if self.trace_lines is not None:
             self.trace_lines.append(
                 {"t": round(self.time_s, 6), "file": frame.module.file, "line": stmt.line}
