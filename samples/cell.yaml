@@ -12,6 +12,8 @@ robot:
 io:
   gripper_open_out: 9        # $OUT: valve that opens the jaws
   gripper_close_out: 10      # $OUT: valve that closes the jaws
+  gripper_opened_in: 11      # $IN: reed switch on the cylinder, jaws open
+  gripper_closed_in: 12      # $IN: reed switch on the cylinder, jaws closed (on the cable or on nothing)
   b1_in: 17                  # $IN: B1, reflex barrier on top of the gripper
   b2_in: 18                  # $IN: B2, one-way barrier between the jaws
   b1_active: high            # the input is TRUE while the barrier detects the cable

@@ -114,16 +114,13 @@ def test_active_low_barrier_inverts_its_conditions(sample_text, tmp_path):
 
 
 def test_gripper_feedback_inputs_are_checked_when_the_cell_has_them(sample_text, tmp_path):
-    files = rendered_variant(
-        sample_text,
-        tmp_path,
-        "  b1_in: 17",
-        "  gripper_opened_in: 11\n  gripper_closed_in: 12\n  b1_in: 17",
-    )
+    files = {k: v.decode() for k, v in rendered(CELL).items()}  # the sample has both
     assert "SIGNAL GRP_IS_OPEN $IN[11]" in files["R1/Program/PICK_DLO.dat"]
     assert "IF (GRP_IS_CLOSED==FALSE) THEN" in files["R1/Program/PICK_DLO.src"]
-    plain = rendered(CELL)["R1/Program/PICK_DLO.src"].decode()
-    assert "GRP_IS_CLOSED" not in plain
+    lines = [line for line in sample_text.splitlines(True) if "gripper_" in line and "_in:" in line]
+    assert len(lines) == 2
+    plain = rendered_variant(sample_text, tmp_path, "".join(lines), "")
+    assert "GRP_IS_CLOSED" not in plain["R1/Program/PICK_DLO.src"]
 
 
 @pytest.mark.parametrize(

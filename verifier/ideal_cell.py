@@ -5,6 +5,7 @@ benchmark. The cable hangs straight down from the fixture and never moves; B1 sw
 cable's line lies on its line of sight within its range (a spot of `spot_mm` around the axis),
 B2 while the cable's centre is within the cable's radius of the beam between the jaws. The
 barriers' response time, the cable's swing and its shape are the physical cell's (`krlgen verify`).
+The gripper's feedback inputs, where the cell has them, follow the valves at once.
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ class IdealCell:
         self.cable = cable_xy
         self.radius = (cell.cable.diameter if diameter_mm is None else diameter_mm) / 2
         self.b2_works = b2_works
+        self.closed = False  # the jaws, open at the start
         self.spot = spot_mm / 2
         b1 = cell.barriers.b1
         eta, xi = cell.eta, cell.xi
@@ -87,4 +89,14 @@ class IdealCell:
         ):
             value = detected if active == "high" else not detected
             if controller.physical_input(index) != value:
+                controller.set_input(index, value)
+        # The ideal gripper's jaws follow its valves at once; its feedback inputs say so.
+        opening = controller.outputs[io.gripper_open_out]
+        if opening != controller.outputs[io.gripper_close_out]:
+            self.closed = not opening
+        for index, value in (
+            (io.gripper_opened_in, not self.closed),
+            (io.gripper_closed_in, self.closed),
+        ):
+            if index is not None and controller.physical_input(index) != value:
                 controller.set_input(index, value)

@@ -1,0 +1,241 @@
+"""Fault injection: each fault of the physical cell, one seeded trial of the sample cell's program,
+ends in the result skill.md demands and the physical outcome that goes with it; `--faults all`
+judges them all and fails on a silent failure."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+import verifier.faults
+from conftest import SAMPLES, mutate
+from krlgen.cell import FAULT_NAMES, load_cell
+from krlgen.cli import main
+from krlgen.render import render_skill
+from verifier.faults import Fault, faults_for, judge
+from verifier.verify import trial
+
+CELL = load_cell(SAMPLES / "cell.yaml")
+SEED = 1
+B1_BEGIN, B2_BEGIN = CELL.skill.interrupts.b1_begin, CELL.skill.interrupts.b2_begin
+
+
+def program_of(cell, folder: Path) -> Path:
+    for rel, data in render_skill(cell, "cell.yaml").items():
+        (folder / Path(rel).name).write_bytes(data)
+    return folder
+
+
+@pytest.fixture(scope="module")
+def program(tmp_path_factory) -> Path:
+    return program_of(CELL, tmp_path_factory.mktemp("program"))
+
+
+def with_fault(program: Path, name: str, extra: tuple[Fault, ...] = (), cell=CELL):
+    """One trial of the sample program with the fault `name`; the verdict and the judgement."""
+    faults = faults_for(cell, (name,))
+    verdict = trial(cell, program, SEED, faults=faults + extra)
+    return verdict, judge(faults, verdict, cell)
+
+
+def times(verdict, kind: str, **match) -> list[float]:
+    return [
+        e["t"]
+        for e in verdict.events
+        if e["kind"] == kind and all(e.get(k) == v for k, v in match.items())
+    ]
+
+
+def test_a_dead_b1_ends_in_nothing_found_after_every_rescan(program):
+    verdict, (handled, _) = with_fault(program, "b1_dead")
+    assert verdict.program_result_name == "RES_NOTHING" and verdict.outcome == "U"
+    assert times(verdict, "interrupt", number=B1_BEGIN) == []
+    # Three scans of 300 mm at 0.2 m/s and the two steps between them.
+    assert verdict.cycle_time_s > 3 * CELL.skill.max_scan_length / 1000 / CELL.skill.v_scan
+    assert handled
+
+
+def test_b1_stuck_on_blocks_the_scan_before_it_starts(program):
+    verdict, (handled, _) = with_fault(program, "b1_stuck_on")
+    assert verdict.program_result_name == "RES_BLOCKED" and verdict.outcome == "U"
+    assert times(verdict, "interrupt") == [] and verdict.cycle_time_s < 1.0
+    assert handled
+
+
+def test_a_dead_b2_ends_in_grasp_failed(program):
+    verdict, (handled, _) = with_fault(program, "b2_dead")
+    assert verdict.program_result_name == "RES_GRASP_FAILED" and verdict.outcome == "U"
+    assert times(verdict, "input", index=CELL.io.b2_in) == []
+    assert times(verdict, "output", index=CELL.io.gripper_close_out, value=True) == []
+    assert handled
+
+
+def test_b2_stuck_on_blocks_the_feed_after_the_scan(program):
+    verdict, (handled, _) = with_fault(program, "b2_stuck_on")
+    assert verdict.program_result_name == "RES_BLOCKED" and verdict.outcome == "U"
+    assert len(times(verdict, "interrupt", number=B1_BEGIN)) == 1  # the scan found the cable
+    assert times(verdict, "interrupt", number=B2_BEGIN) == []
+    assert handled
+
+
+def test_a_stuck_valve_is_a_gripper_fault_when_the_jaws_report_back(program):
+    verdict, (handled, _) = with_fault(program, "valve_stuck")
+    assert verdict.program_result_name == "RES_GRIPPER_FAULT" and verdict.outcome == "U"
+    assert times(verdict, "output", index=CELL.io.gripper_close_out, value=True)  # it tried
+    assert times(verdict, "input", index=CELL.io.gripper_closed_in) == []  # never confirmed
+    assert handled
+
+
+def test_a_stuck_valve_without_feedback_inputs_is_a_silent_failure(tmp_path):
+    io = CELL.io.model_copy(update={"gripper_opened_in": None, "gripper_closed_in": None})
+    blind = CELL.model_copy(update={"io": io})
+    verdict, (handled, why) = with_fault(program_of(blind, tmp_path), "valve_stuck", cell=blind)
+    assert verdict.program_result_name == "RES_OK" and verdict.outcome == "U"
+    assert verdict.silent_failure and not handled
+    assert "SILENT FAILURE" in why and "io.gripper_closed_in" in why
+
+
+def test_no_cable_ends_in_nothing_found(program):
+    verdict, (handled, _) = with_fault(program, "no_cable")
+    assert verdict.program_result_name == "RES_NOTHING" and verdict.outcome == "U"
+    assert verdict.why == "the cable is not between the jaws" and handled
+
+
+def test_a_cable_too_thick_ends_in_object_too_large(program):
+    verdict, (handled, _) = with_fault(program, "cable_too_thick")
+    assert CELL.thick_cable == pytest.approx(1.5 * CELL.gripper.aperture)
+    assert verdict.program_result_name == "RES_TOO_LARGE" and verdict.outcome == "U"
+    assert times(verdict, "interrupt", number=B2_BEGIN) == []  # never fed
+    assert verdict.max_contact_force_n == 0.0 and handled
+
+
+def test_a_displaced_fixture_is_found_by_a_rescan(program):
+    verdict, (handled, _) = with_fault(program, "fixture_displaced")
+    assert verdict.program_result_name == "RES_OK" and verdict.outcome in ("S", "f")
+    # 60 mm farther than B1's range along xi: the first scan passes it unseen.
+    first_scan_s = CELL.skill.max_scan_length / 1000 / CELL.skill.v_scan
+    assert times(verdict, "interrupt", number=B1_BEGIN)[0] > first_scan_s
+    assert handled
+
+
+def test_a_delayed_detection_shifts_every_edge_by_its_ticks(program):
+    plain = trial(CELL, program, SEED)
+    verdict, (handled, _) = with_fault(program, "detection_delayed")
+    delay = CELL.faults.detection_delayed.ticks * 0.012
+    first = times(verdict, "interrupt", number=B1_BEGIN)[0]
+    assert first - times(plain, "interrupt", number=B1_BEGIN)[0] == pytest.approx(delay, abs=1e-6)
+    assert verdict.agrees and not verdict.silent_failure and handled
+
+
+class CableProbe(Fault):
+    """Records where the cable crosses the grasp height, along eta, every tick."""
+
+    def __init__(self):
+        self.eta_mm: list[float] = []
+
+    def attach(self, controller, sim) -> None:
+        def record(c) -> None:
+            xy = sim.cable_at(CELL.skill.start.z)
+            if xy is not None and c.time_s < 1.0:
+                self.eta_mm.append(xy[0] * CELL.eta[0] + xy[1] * CELL.eta[1])
+
+        controller.tick_hooks.append(record)
+
+
+def test_a_swinging_cable_swings_about_its_amplitude_and_the_program_says_what_happened(program):
+    probe = CableProbe()
+    verdict, (handled, _) = with_fault(program, "cable_swings", (probe,))
+    swing = (max(probe.eta_mm) - min(probe.eta_mm)) / 2
+    amplitude = CELL.faults.cable_swings.amplitude
+    assert 0.6 * amplitude < swing < 1.1 * amplitude  # before the gripper reaches it
+    assert verdict.agrees and not verdict.silent_failure and handled
+
+
+# --- the command line ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("tree") / "KRC"
+    result = CliRunner().invoke(main, ["build", str(SAMPLES / "cell.yaml"), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def verify(*args):
+    return CliRunner().invoke(main, ["verify", *map(str, args)], catch_exceptions=False)
+
+
+def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(built):
+    result = verify(built, "--faults", "all", "--seed", SEED)
+    assert result.exit_code == 0, result.output
+    lines = result.stdout.splitlines()
+    assert lines[0].split()[:4] == ["fault", "program", "result", "outcome"]
+    rows = {line.split()[0]: line.split() for line in lines[1 : 1 + len(FAULT_NAMES)]}
+    assert list(rows) == list(FAULT_NAMES)
+    assert rows["b1_dead"][1:4] == ["RES_NOTHING", "U", "yes"]
+    assert rows["valve_stuck"][1:4] == ["RES_GRIPPER_FAULT", "U", "yes"]
+    assert f"{len(FAULT_NAMES)} of {len(FAULT_NAMES)} faults handled" in result.stdout
+
+
+def test_faults_all_fails_on_a_silent_failure(tmp_path, monkeypatch, sample_text):
+    monkeypatch.setattr(verifier.faults, "FAULT_NAMES", ("b1_stuck_on", "valve_stuck"))
+    cell_file = tmp_path / "cell.yaml"
+    text = mutate(sample_text, "  gripper_opened_in: 11", "  # no feedback")
+    cell_file.write_text(mutate(text, "  gripper_closed_in: 12", "  # none"), encoding="utf-8")
+    assert CliRunner().invoke(main, ["build", str(cell_file), "-o", str(tmp_path)]).exit_code == 0
+    result = verify(tmp_path, "--faults", "all", "--json")
+    rows = json.loads(result.stdout)
+    assert result.exit_code == 1
+    assert [(r["fault"], r["handled"]) for r in rows] == [
+        ("b1_stuck_on", True),
+        ("valve_stuck", False),
+    ]
+    assert rows[1]["silent_failure"] and rows[1]["program_result_name"] == "RES_OK"
+
+
+def test_one_fault_from_the_command_line_is_judged_by_its_handling(built):
+    result = verify(built, "--fault", "B1-stuck-on", "--json")
+    report = json.loads(result.stdout)
+    assert result.exit_code == 0  # U, but handled as skill.md demands
+    assert report["outcome"] == "U" and report["program_result"] == 5
+    assert report["faults"]["names"] == ["b1_stuck_on"] and report["faults"]["handled"]
+
+
+def test_a_sweep_injects_the_fault_into_every_trial(built):
+    result = verify(built, "--fault", "b1_stuck_on", "--trials", 2, "--jobs", 2, "--json")
+    assert result.exit_code == 0
+    (condition,) = json.loads(result.stdout)["conditions"]
+    assert condition["counts"] == {"S": 0, "f": 0, "U": 2}
+    assert "every trial has the faults b1_stuck_on injected" in result.stderr
+
+
+def test_the_cell_files_active_faults_are_injected_by_a_plain_verify(tmp_path, sample_text):
+    cell_file = tmp_path / "cell.yaml"
+    cell_file.write_text(sample_text + "faults:\n  active: [b2_stuck_on]\n", encoding="utf-8")
+    assert CliRunner().invoke(main, ["build", str(cell_file), "-o", str(tmp_path)]).exit_code == 0
+    result = verify(tmp_path, "--seed", SEED)
+    assert "PICK_RESULT = 5 (RES_BLOCKED)" in result.stdout
+    assert "handled: yes, B2 saw an object already when the feed began" in result.stdout
+    assert result.exit_code == 0
+
+
+def test_an_unknown_fault_is_refused_with_the_list_of_faults(built):
+    result = verify(built, "--fault", "b3_dead")
+    assert result.exit_code == 2
+    assert "'b3_dead' is no fault; the faults are b1_dead, b1_stuck_on" in result.stderr
+
+
+def test_a_bad_value_in_the_faults_section_names_its_file_and_line(built, tmp_path, sample_text):
+    cell_file = tmp_path / "cell.yaml"
+    cell_file.write_text(sample_text + "faults:\n  detection_delayed: {ticks: 99}\n", "utf-8")
+    result = verify(built, "--cell", cell_file, "--faults", "all")
+    line = len(sample_text.splitlines()) + 2
+    assert result.exit_code == 2
+    assert f"{cell_file}:{line}:" in result.stderr
+    assert "error: faults.detection_delayed.ticks: input should be less than or equal to 50" in (
+        result.stderr
+    )

@@ -1,0 +1,382 @@
+"""Fault injection (`krlgen verify --fault NAME`, `--faults all`): the physical cell with a device
+broken or a cable that is not what the program expects, and whether the program then does what
+skill.md demands.
+
+Each fault changes the cell in one place, and `verify.trial` applies it there:
+
+- the physical cell it is built from (`physical_cell`: a thicker cable, a displaced fixture),
+  with or without a cable (`with_cable`);
+- the devices (`CellSim.device_faults`): `valves` sees the valve outputs before the jaws do,
+  `switchings` the barriers' switchings before the controller's inputs do;
+- the running trial (`attach`): an input forced once, or a tick hook of its own.
+
+The parameters come from the cell file's `faults` section. Each fault names the result codes the
+program may end with (`expected`, each with the error of skill.md or the check of the program
+that gives it); a fault the program may survive (a swinging cable, a late detection) names none,
+and then the program is only required to say what the cell shows. A silent failure (RES_OK with
+nothing held) or a runtime error of the program is never handled.
+"""
+
+from __future__ import annotations
+
+import math
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+from krlgen.cell import FAULT_NAMES, Cell
+from krlgen.diagnostics import Finding, InputError
+from krlgen.frames import rotate
+from verifier.verdict import Verdict
+
+G = 9.81
+
+
+class Fault:
+    """A fault of the physical cell; the base class changes nothing."""
+
+    name = ""
+    what = ""  # what it does to the cell, in one line
+    # The results skill.md demands, each with the reason; empty: any the cell agrees with.
+    expected: ClassVar[dict[str, str]] = {}
+    with_cable = True
+
+    def physical_cell(self, cell: Cell) -> Cell:
+        """The cell the physical cell is built from."""
+        return cell
+
+    def attach(self, controller, sim) -> None:
+        """Once, after the cell is attached to the controller."""
+
+    def valves(self, opening: bool, closing: bool) -> tuple[bool, bool]:
+        """The valve outputs as the valves act on them."""
+        return opening, closing
+
+    def switchings(self, switches: list[tuple[str, float, bool]]) -> list[tuple[str, float, bool]]:
+        """The barriers' switchings (barrier, time_s, detects) as the controller's inputs get them."""
+        return switches
+
+
+class DeadBarrier(Fault):
+    """The barrier's output never switches (cable cut, sensor dead)."""
+
+    def __init__(self, barrier: str):
+        self.barrier = barrier
+        self.name = f"{barrier.lower()}_dead"
+        self.what = f"{barrier}'s output never switches"
+        if barrier == "B1":
+            self.expected = {"RES_NOTHING": "nothing in range (error 1) after every rescan"}
+        else:
+            self.expected = {
+                "RES_GRASP_FAILED": "nothing passed B2: grasp failed (error 3), retried"
+            }
+
+    def switchings(self, switches):
+        return [s for s in switches if s[0] != self.barrier]
+
+
+class StuckBarrier(Fault):
+    """The barrier's output is on from the start and stays on (dirty lens, short circuit)."""
+
+    def __init__(self, barrier: str):
+        self.barrier = barrier
+        self.name = f"{barrier.lower()}_stuck_on"
+        self.what = f"{barrier}'s output is on from the start and never switches off"
+        step = "scan" if barrier == "B1" else "feed"
+        self.expected = {"RES_BLOCKED": f"{barrier} saw an object already when the {step} began"}
+
+    def attach(self, controller, sim) -> None:
+        io = sim.cell.io
+        index, active = (
+            (io.b1_in, io.b1_active) if self.barrier == "B1" else (io.b2_in, io.b2_active)
+        )
+        # A microsecond after the idle level the cell gave the input when it was attached.
+        controller.set_input(index, active == "high", controller.time_s + 1e-6)
+
+    def switchings(self, switches):
+        return [s for s in switches if s[0] != self.barrier]
+
+
+class StuckValve(Fault):
+    """The valves do not move the jaws (no air, a stuck spool): they stay open, as at the start."""
+
+    name = "valve_stuck"
+    what = "the gripper's valves do not switch: the jaws stay open"
+    expected: ClassVar = {"RES_GRIPPER_FAULT": "the closed feedback did not confirm the jaws"}
+
+    def valves(self, opening, closing):
+        return False, False  # neither valve on: the jaws stay where they are
+
+
+class NoCable(Fault):
+    """Nothing hangs at the gallows (the last cable was taken, the feeder is empty)."""
+
+    name = "no_cable"
+    what = "no cable hangs at the gallows"
+    expected: ClassVar = {"RES_NOTHING": "nothing in range (error 1) after every rescan"}
+    with_cable = False
+
+
+class ThickCable(Fault):
+    """Another cable form, thicker than the jaws open."""
+
+    name = "cable_too_thick"
+    expected: ClassVar = {
+        "RES_TOO_LARGE": "object too large (error 2): no second edge within DS_MAX"
+    }
+
+    def __init__(self, diameter_mm: float):
+        self.diameter_mm = diameter_mm
+        self.what = f"the cable is {diameter_mm:g} mm thick, more than the jaws open"
+
+    def physical_cell(self, cell):
+        return cell.model_copy(
+            update={"cable": cell.cable.model_copy(update={"diameter": self.diameter_mm})}
+        )
+
+
+class DisplacedFixture(Fault):
+    """The gallows' fixture hangs elsewhere than the cell file says, beyond its tolerance."""
+
+    name = "fixture_displaced"
+    expected: ClassVar = {
+        "RES_OK": "found where it hangs now, with the rescans of error 1 if needed",
+        "RES_NOTHING": "out of the rescans' reach: nothing in range (error 1)",
+    }
+
+    def __init__(self, eta_mm: float, xi_mm: float, z_mm: float):
+        self.offset = (eta_mm, xi_mm, z_mm)
+        parts = [f"{v:+g} mm along {k}" for k, v in zip(("eta", "xi", "z"), self.offset) if v]
+        self.what = f"the fixture hangs {', '.join(parts)} from its place, beyond its tolerance"
+
+    def physical_cell(self, cell):
+        eta, xi, z = self.offset
+        f = cell.gallows.fixture
+        moved = f.model_copy(
+            update={
+                "x": f.x + eta * cell.eta[0] + xi * cell.xi[0],
+                "y": f.y + eta * cell.eta[1] + xi * cell.xi[1],
+                "z": f.z + z,
+            }
+        )
+        return cell.model_copy(
+            update={"gallows": cell.gallows.model_copy(update={"fixture": moved})}
+        )
+
+
+class DelayedDetection(Fault):
+    """The controller detects the barriers' edges whole ticks late (interrupt detection busy)."""
+
+    name = "detection_delayed"
+
+    def __init__(self, ticks: int):
+        self.ticks = ticks
+        self.delay_s = 0.0
+        self.what = f"the barriers' edges reach the controller {ticks} ticks late"
+
+    def attach(self, controller, sim) -> None:
+        self.delay_s = self.ticks * controller.tick_s
+
+    def switchings(self, switches):
+        return [(barrier, t + self.delay_s, detects) for barrier, t, detects in switches]
+
+
+class SwingingCable(Fault):
+    """A push sets the cable swinging about its fixture in its first mode, that of a hanging
+    chain (gravity holds the cable far more than its bending stiffness): each link gets the
+    impulse of that mode's velocity, scaled to a swing of `amplitude_mm` at the grasp height. The
+    mode shape is J0(2.405 sqrt(h / L)), h the height above the free end, ω = 1.2025 sqrt(g / L).
+    The simulated cable, with its plastic bend and its joints' dampers, swings about 4/5 of it."""
+
+    name = "cable_swings"
+
+    def __init__(self, amplitude_mm: float, direction: str, at_s: float):
+        self.amplitude_mm = amplitude_mm
+        self.direction = direction
+        self.at_s = at_s
+        self.what = f"the cable swings along {direction}, about {amplitude_mm:g} mm at the grasp"
+        self.pushed = False
+
+    def attach(self, controller, sim) -> None:
+        if sim.cable is None:
+            return
+        self.pushed = False
+        controller.tick_hooks.append(lambda c: self._push(c, sim))
+
+    def _push(self, controller, sim) -> None:
+        import pybullet as pb
+
+        if self.pushed or controller.time_s < self.at_s - 1e-9:
+            return
+        self.pushed = True
+        cell, cable = sim.cell, sim.cable
+        along = cell.eta if self.direction == "eta" else cell.xi
+        push = rotate(cell.robot.base.frame.rotation, along)  # the base stands vertical
+        length = cell.cable.length / 1000
+        top = cable.shape.fixture_m[2]  # world, like the links
+        grasp = (sim.fixture_mm[2] - cell.skill.start.z) / 1000  # below the fixture
+
+        def mode(below_m: float) -> float:
+            return _bessel_j0(2.405 * math.sqrt(max(0.0, length - below_m) / length))
+
+        speed = self.amplitude_mm / 1000 * 1.2025 * math.sqrt(G / length) / mode(grasp)
+        turn = (push[1], -push[0], 0.0)  # push x up: a link whose lower end moves faster
+        states = pb.getLinkStates(cable.body, cable.joints, physicsClientId=sim.client)
+        dt = sim.physics.dt_s
+        seg = cable.segment_m
+        for link, state in zip(cable.joints, states):
+            centre = state[0]
+            below = top - centre[2]
+            inertia = pb.getDynamicsInfo(cable.body, link, physicsClientId=sim.client)[2][0]
+            # Each link's momentum and spin in the mode, given over the next physics step only
+            # (PyBullet clears external forces after it). The links' raised rotational inertia
+            # (verifier.cable) would take up much of a push without the spin.
+            force = cable.segment_mass * speed * mode(below) / dt
+            spin = speed * (mode(below + seg / 2) - mode(below - seg / 2)) / seg
+            pb.applyExternalForce(
+                cable.body,
+                link,
+                [force * c for c in push],
+                list(centre),
+                pb.WORLD_FRAME,
+                physicsClientId=sim.client,
+            )
+            pb.applyExternalTorque(
+                cable.body,
+                link,
+                [inertia * spin / dt * c for c in turn],
+                pb.WORLD_FRAME,
+                physicsClientId=sim.client,
+            )
+
+
+def _bessel_j0(x: float) -> float:
+    """The Bessel function J0 by its series (|x| <= 3 here)."""
+    term, total = 1.0, 1.0
+    for k in range(1, 20):
+        term *= -(x * x / 4) / (k * k)
+        total += term
+    return total
+
+
+def fault_named(name: str, cell: Cell) -> Fault:
+    """The fault `name` (snake or kebab case) with its parameters from the cell's `faults`."""
+    key = name.strip().lower().replace("-", "_")
+    f = cell.faults
+    if key == "b1_dead":
+        return DeadBarrier("B1")
+    if key == "b2_dead":
+        return DeadBarrier("B2")
+    if key == "b1_stuck_on":
+        return StuckBarrier("B1")
+    if key == "b2_stuck_on":
+        return StuckBarrier("B2")
+    if key == "valve_stuck":
+        return StuckValve()
+    if key == "no_cable":
+        return NoCable()
+    if key == "cable_too_thick":
+        return ThickCable(cell.thick_cable)
+    if key == "fixture_displaced":
+        d = f.fixture_displaced
+        return DisplacedFixture(d.eta, d.xi, d.z)
+    if key == "detection_delayed":
+        return DelayedDetection(f.detection_delayed.ticks)
+    if key == "cable_swings":
+        s = f.cable_swings
+        return SwingingCable(s.amplitude, s.direction, s.at)
+    raise InputError(
+        [Finding("--fault", 1, 1, f"{name!r} is no fault; the faults are {', '.join(FAULT_NAMES)}")]
+    )
+
+
+def faults_for(cell: Cell, names) -> tuple[Fault, ...]:
+    """The faults named (the cell's `faults.active` when `names` is None)."""
+    names = cell.faults.active if names is None else names
+    return tuple(fault_named(n, cell) for n in names)
+
+
+def judge(faults: tuple[Fault, ...], verdict: Verdict, cell: Cell) -> tuple[bool, str]:
+    """Whether the program handled `faults` as skill.md demands, and why (or why not)."""
+    result = verdict.program_result_name
+    if verdict.error is not None:
+        return False, f"the program stopped with an error: {verdict.error['message']}"
+    if verdict.silent_failure:
+        why = "SILENT FAILURE: RES_OK, but the cable is not held"
+        if any(isinstance(f, StuckValve) for f in faults) and cell.io.gripper_closed_in is None:
+            why += " (the cell has no io.gripper_closed_in to see the jaws)"
+        return False, why
+    if not verdict.agrees:
+        return False, f"{result} disagrees with the cell ({verdict.outcome})"
+    expected = {r: why for f in faults for r, why in f.expected.items()}
+    if expected and result not in expected:
+        return False, f"{result}, but skill.md demands {' or '.join(expected)}"
+    if expected:
+        return True, expected[result]
+    if verdict.outcome == "U":
+        return True, f"not picked, and {result} says so"
+    return True, f"survived: picked ({verdict.outcome}), and {result} says so"
+
+
+@dataclass
+class FaultTrial:
+    """One trial with `fault` injected: its verdict (None when the trial crashed) and the judgement."""
+
+    fault: str
+    verdict: Verdict | None
+    expected: tuple[str, ...]  # the results skill.md demands; empty: any the cell agrees with
+    handled: bool
+    why: str
+
+    def as_json(self) -> dict:
+        v = self.verdict
+        return {
+            "fault": self.fault,
+            "expected": list(self.expected),
+            "program_result": v.program_result if v else None,
+            "program_result_name": v.program_result_name if v else None,
+            "outcome": v.outcome if v else None,
+            "handled": self.handled,
+            "why": self.why,
+            "silent_failure": v.silent_failure if v else False,
+            "error": v.error if v else None,
+            "cycle_time_s": v.cycle_time_s if v else None,
+            "seed": v.seed if v else None,
+        }
+
+
+def run_every_fault(cell: Cell, folder: Path, seed: int, **trial_options) -> list[FaultTrial]:
+    """One trial per fault with the seed `seed`, each fault alone; `trial_options` go to
+    `verify.trial` (e.g. coverage), and each FaultTrial keeps its Verdict."""
+    from verifier.verify import trial
+
+    out = []
+    for name in FAULT_NAMES:
+        faults = faults_for(cell, (name,))
+        try:
+            verdict = trial(cell, folder, seed, faults=faults, **trial_options)
+        except Exception as exc:  # noqa: BLE001 - one crashing trial must not end the others
+            last = traceback.extract_tb(exc.__traceback__)[-1]
+            where = f"{Path(last.filename).name}:{last.lineno}"
+            why = f"the trial crashed: {type(exc).__name__}: {exc} ({where})"
+            out.append(FaultTrial(name, None, tuple(faults[0].expected), False, why))
+            continue
+        handled, why = judge(faults, verdict, cell)
+        out.append(FaultTrial(name, verdict, tuple(faults[0].expected), handled, why))
+    return out
+
+
+def fault_table(trials: list[FaultTrial]) -> str:
+    """The trials of `run_every_fault` as a table, one line per fault."""
+    lines = [f"{'fault':<18} {'program result':<18} {'outcome':<7} {'handled':<7} why"]
+    for t in trials:
+        v = t.verdict
+        result = v.program_result_name if v else "-"
+        outcome = v.outcome if v else "-"
+        lines.append(
+            f"{t.fault:<18} {result:<18} {outcome:<7} {'yes' if t.handled else 'NO':<7} {t.why}"
+        )
+    handled = sum(t.handled for t in trials)
+    lines.append(f"{handled} of {len(trials)} faults handled as skill.md demands")
+    return "\n".join(lines)
