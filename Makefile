@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench clean experiments e1 e1-latency e2 e3
 
 # The virtual environment is (re)installed when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -28,6 +28,36 @@ bench: $(STAMP)
 	$(BIN)/python bench/run_ticks.py
 	$(BIN)/python bench/verify_trial.py
 	$(BIN)/python bench/sweep.py
+
+# The paper's experiments (docs/experiments.md): 100 seeded trials per condition each. A sweep
+# exits 1 when a trial failed silently or crashed; that is a finding of the experiment, written
+# into its table, not a reason to stop the others.
+TRIALS ?= 100
+SPEEDS := skill.v_scan=0.2,0.4,0.6,0.8
+OUT := docs/experiments
+define experiment
+	mkdir -p $(OUT)/$(1)
+	$(BIN)/krlgen build $(2) -o build/experiments/$(1) > /dev/null
+	$(BIN)/krlgen verify build/experiments/$(1) --trials $(TRIALS) --seed 1 $(3) \
+		--report $(OUT)/$(1) > $(OUT)/$(1)/table.txt; test $$? -le 1
+	cat $(OUT)/$(1)/table.txt
+endef
+
+experiments: e1 e1-latency e2 e3
+
+e1: $(STAMP)
+	$(call experiment,e1,samples/cell.yaml,--vary $(SPEEDS))
+
+e1-latency: $(STAMP)
+	$(call experiment,e1-latency,samples/cell.yaml,--vary $(SPEEDS) --vary skill.latency_compensation=true)
+
+e2: $(STAMP)
+	$(call experiment,e2-a-white,samples/cable_a_white.yaml,--vary $(SPEEDS))
+	$(call experiment,e2-c,samples/cable_c.yaml,--vary $(SPEEDS))
+
+e3: $(STAMP)
+	$(call experiment,e3-d080,samples/cable_c.yaml,--vary skill.v_scan=0.6)
+	$(call experiment,e3-d100,samples/cable_c_d100.yaml,--vary skill.v_scan=0.6)
 
 clean:
 	rm -rf $(VENV) KRC build *.egg-info

@@ -1,6 +1,7 @@
 """The cell file: what a robot programmer writes about the cell, validated into a typed `Cell`.
 
-Sections: robot, io, gripper, barriers, skill, gallows, cable. Each quantity has one unit (mm,
+Sections: robot, io, gripper, barriers, skill, gallows, cable, and the verifier's simulation and
+faults (the faults `krlgen verify` injects, verifier.faults). Each quantity has one unit (mm,
 deg, m/s, s ...; see `krlgen.units`) and may be written with it (`20 mm`). Validation happens in two
 layers: pydantic checks each key on its own (type, range, unknown and missing keys), then
 `consistency_problems` checks what only the keys together can say (B1's range against d_max, the
@@ -190,12 +191,14 @@ class ReflexModel(Section):
     reflectivity_black_tape: Share = 0.25
     reflectivity_coloured_bundle: Share = 0.55
     reflectivity_white_pvc: Share = 0.9
+    reflectivity_spread: Share = 0.1
     spot_radius: quantity(LENGTH, gt=0, le=50) = 4.0
-    threshold_on: quantity(DIMENSIONLESS, gt=0, le=1) = 0.10
-    threshold_off: quantity(DIMENSIONLESS, gt=0, le=1) = 0.08
+    threshold_on: quantity(DIMENSIONLESS, gt=0, le=1) = 0.08
+    threshold_off: quantity(DIMENSIONLESS, gt=0, le=1) = 0.07
     near_factor: Share = 0.7
     far_factor: Share = 0.35
     fixed_share: Share = 0.3
+    nominal_margin: quantity(DIMENSIONLESS, gt=0, le=100) = 0.5
     jitter: quantity(DIMENSIONLESS, ge=0, le=1) = 0.15
 
 
@@ -214,7 +217,56 @@ class Simulation(Section):
     b1: ReflexModel = ReflexModel()
     b2: OneWayModel = OneWayModel()
     input_delay: quantity(TIME, ge=0, le=0.05) = 0.002
+    jaw_friction: quantity(DIMENSIONLESS, gt=0, le=5) = 1.2
     cable_links: Annotated[int, Field(ge=4, le=30)] = 20
+
+
+# The faults `krlgen verify --fault NAME` injects into the physical cell (verifier.faults).
+FAULT_NAMES = (
+    "b1_dead",
+    "b1_stuck_on",
+    "b2_dead",
+    "b2_stuck_on",
+    "valve_stuck",
+    "no_cable",
+    "cable_too_thick",
+    "fixture_displaced",
+    "detection_delayed",
+    "cable_swings",
+)
+FaultName = Literal[FAULT_NAMES]
+
+
+class ThickCableFault(Section):
+    diameter: quantity(LENGTH, gt=0, le=200) = None  # None: 1.5 x the aperture (Cell.thick_cable)
+
+
+class DisplacedFixtureFault(Section):
+    """Where the fixture really hangs against gallows.fixture, along the skill's directions."""
+
+    eta: Mm = 0.0
+    xi: Mm = 60.0
+    z: Mm = 0.0
+
+
+class DelayedDetectionFault(Section):
+    ticks: Annotated[int, Field(ge=1, le=50)] = 3
+
+
+class SwingingCableFault(Section):
+    amplitude: quantity(LENGTH, gt=0, le=200) = 10.0  # at the grasp height (the start's z)
+    direction: Literal["eta", "xi"] = "eta"
+    at: quantity(TIME, ge=0, le=60) = 0.0  # after the skill's call
+
+
+class Faults(Section):
+    """The faults a plain `krlgen verify` injects, and the parameters of each (verifier only)."""
+
+    active: list[FaultName] = []
+    cable_too_thick: ThickCableFault = ThickCableFault()
+    fixture_displaced: DisplacedFixtureFault = DisplacedFixtureFault()
+    detection_delayed: DelayedDetectionFault = DelayedDetectionFault()
+    cable_swings: SwingingCableFault = SwingingCableFault()
 
 
 class Cell(Section):
@@ -228,12 +280,19 @@ class Cell(Section):
     gallows: Gallows
     cable: Cable
     simulation: Simulation = Simulation()
+    faults: Faults = Faults()
 
     @property
     def d_max(self) -> float:
         """The step towards the gallows before a rescan (mm): by default B1's whole range."""
         b1 = self.barriers.b1
         return self.skill.d_max if self.skill.d_max is not None else b1.range_max - b1.range_min
+
+    @property
+    def thick_cable(self) -> float:
+        """The diameter of the cable of fault cable_too_thick (mm): by default 1.5 x the aperture."""
+        diameter = self.faults.cable_too_thick.diameter
+        return diameter if diameter is not None else 1.5 * self.gripper.aperture
 
     @property
     def eta(self) -> tuple[float, float, float]:
@@ -452,6 +511,7 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
             f"{sim.b2.blocked_share_off:g} must be "
             f"below blocked_share_on {sim.b2.blocked_share_on:g} (the hysteresis)",
         )
+    problems += _fault_problems(cell, directions_ok)
 
     # Interrupts.
     numbers: dict[int, str] = {}
@@ -476,6 +536,39 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     if directions_ok:
         problems += _scan_geometry_problems(cell)
         problems += _reach_problems(cell)
+    return problems
+
+
+def _fault_problems(cell: Cell, directions_ok: bool) -> list[tuple[tuple[str, ...], str]]:
+    """A fault must be one: a cable too thick to grip, a fixture beyond its tolerance."""
+    faults = cell.faults
+    problems: list[tuple[tuple[str, ...], str]] = []
+    for n, name in enumerate(faults.active):
+        if name in faults.active[:n]:
+            problems.append((("faults", "active"), f"lists {name} twice"))
+    if cell.thick_cable <= cell.gripper.aperture:
+        problems.append(
+            (
+                ("faults", "cable_too_thick", "diameter"),
+                (
+                    f"{cell.thick_cable:g} mm fits the jaws' {cell.gripper.aperture:g} mm "
+                    "aperture: that cable is not too thick to grip"
+                ),
+            )
+        )
+    shift = faults.fixture_displaced
+    if not directions_ok:
+        return problems
+    moved = [shift.eta * e + shift.xi * x for e, x in zip(cell.eta, cell.xi)]
+    moved[2] += shift.z
+    tolerance = cell.gallows.fixture_tolerance
+    if all(abs(m) <= t + 1e-9 for m, t in zip(moved, (tolerance.x, tolerance.y, tolerance.z))):
+        problems.append(
+            (
+                ("faults", "fixture_displaced"),
+                "lies within gallows.fixture_tolerance: the fixture is not displaced beyond it",
+            )
+        )
     return problems
 
 

@@ -32,6 +32,20 @@ def _fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
     sys.exit(code)
 
 
+def _unreachable_start(cell_file: str, exc: Exception, summary: str) -> None:
+    """Bad input: the robot cannot stand at the cell's start pose; the finding points at it."""
+    from krlgen.diagnostics import Finding
+    from krlgen.yaml_source import line_of, load_yaml
+
+    try:
+        _, lines = load_yaml(Path(cell_file).read_text(encoding="utf-8-sig"), cell_file)
+    except (OSError, ValueError, InputError):
+        lines = {}
+    message = f"the robot cannot stand there with this robot.base and robot.tool: {exc}"
+    where = line_of(lines, ("skill", "start"))
+    _bad_input(InputError([Finding(cell_file, *where, message, "skill.start")]), summary)
+
+
 # The processes of a sweep or a tune: the same option for both commands.
 jobs_option = click.option(
     "--jobs",
@@ -102,6 +116,8 @@ def build(cell_file: str, out_dir: str, force: bool, site_templates: str | None)
     except OSError as exc:
         _fail(f"krlgen build: cannot write {exc.filename or out_dir}: {exc.strerror}")
 
+    for path in report.finished:
+        click.echo(f"finished the build that was interrupted: moved {path} into place")
     for original, backup in report.backups:
         click.echo(f"kept {original} as {backup}")
     for path in report.written:
@@ -216,6 +232,7 @@ def run(
     import json
 
     from verifier.controller import HOME
+    from verifier.kinematics import KinematicsError
     from verifier.run import load_stimulus, parse_argument, report, run_program
 
     path = Path(program)
@@ -237,6 +254,8 @@ def run(
         controller, result = run_program(path, values, changes, until_s, trace, HOME, profile, cell)
     except InputError as exc:
         _bad_input(exc, f"krlgen run: {program}: not run")
+    except KinematicsError as exc:
+        _unreachable_start(cell_file, exc, f"krlgen run: {program}: not run")
     except KrlRuntimeError as exc:
         _fail(f"krlgen run: {program}: {exc}")
     if as_json:
@@ -312,6 +331,28 @@ def run(
     metavar="K",
     help="Replay trial K of the sweep with this --seed and --vary, alone.",
 )
+@click.option(
+    "--coverage",
+    is_flag=True,
+    help="Report which lines of the .src files ran, over all trials (annotated listings in "
+    "--report DIR/coverage/).",
+)
+@click.option(
+    "--fault",
+    "fault_names",
+    multiple=True,
+    callback=lambda ctx, param, values: _fault_names(values),
+    metavar="NAME",
+    help="Inject the fault NAME into the physical cell (b1_dead, valve_stuck, ...; repeatable; "
+    "`none` for none). Default: the cell file's faults.active.",
+)
+@click.option(
+    "--faults",
+    "every_fault",
+    type=click.Choice(["all"]),
+    default=None,
+    help="Run each fault alone, once with --seed, and judge whether the program handled it.",
+)
 def verify(
     krc: str,
     cell_file: str | None,
@@ -323,19 +364,44 @@ def verify(
     vary: tuple[str, ...],
     jobs: int | None,
     only_trial: int | None,
+    coverage: bool,
+    fault_names: tuple[str, ...] | None,
+    every_fault: str | None,
 ) -> None:
     """Run what `krlgen build` wrote against the simulated cell and judge the pick (one trial, or
-    a Monte Carlo sweep with --trials)."""
+    a Monte Carlo sweep with --trials, or every fault once with --faults all)."""
     import json
 
+    from krlgen.output import read_manifest
+    from verifier.kinematics import KinematicsError
     from verifier.verify import human, locate, trial, write_report
 
+    if every_fault:
+        if fault_names is not None or trials is not None or vary or only_trial is not None or gui:
+            _fail(
+                "krlgen verify: --faults all runs each fault alone, once: not with --fault, "
+                "--trials, --vary, --trial or --gui"
+            )
+        _verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage)
     if trials is not None or vary or only_trial is not None:
         _verify_sweep(
-            krc, cell_file, seed, as_json, report_dir, trials or 1, vary, jobs, only_trial
+            krc,
+            cell_file,
+            seed,
+            as_json,
+            report_dir,
+            trials or 1,
+            vary,
+            jobs,
+            only_trial,
+            coverage=coverage,
+            faults=fault_names,
         )
     try:
         cell, folder, notes = locate(Path(krc), cell_file)
+        from verifier.faults import faults_for, judge
+
+        injected = faults_for(cell, fault_names)
         recorder = None
         if report_dir:
             from verifier.report import TrialRecorder
@@ -343,21 +409,128 @@ def verify(
             recorder = TrialRecorder(cell)
         if gui and not os.environ.get("DISPLAY"):
             _fail("krlgen verify: --gui needs a display ($DISPLAY is not set)")
-        verdict = trial(cell, folder, seed, gui=gui, recorder=recorder)
+        verdict = trial(
+            cell, folder, seed, gui=gui, recorder=recorder, coverage=coverage, faults=injected
+        )
     except InputError as exc:
         _bad_input(exc, "krlgen verify: nothing verified")
+    except KrlRuntimeError as exc:  # the program cannot start: no such routine, a bad data list
+        where = f"{exc.file}:{exc.line}" if exc.file else folder / f"{cell.skill.name}.src"
+        click.echo(f"{where}: error: {exc.text}", err=True)
+        _fail("krlgen verify: nothing verified")
+    except KinematicsError as exc:
+        named = cell_file or read_manifest(Path(krc))["cell_file"]
+        _unreachable_start(named, exc, "krlgen verify: nothing verified")
     for note in notes:
         click.echo(f"note: {note}", err=True)
     if report_dir:
         write_report(Path(report_dir), verdict, recorder)
+    lines = _coverage(folder, [verdict], report_dir, as_json) if coverage else None
+    # With faults injected, passing means handling them as skill.md demands, not picking.
+    passed = verdict.outcome == "S" and verdict.agrees
+    if injected:
+        passed, why = judge(injected, verdict, cell)
     if as_json:
-        click.echo(json.dumps(verdict.as_json(), indent=1))
+        out = verdict.as_json()
+        if injected:
+            out["faults"] = {"names": [f.name for f in injected], "handled": passed, "why": why}
+        if lines is not None:
+            out["coverage"] = lines
+        click.echo(json.dumps(out, indent=1))
     else:
         click.echo(human(verdict))
-    sys.exit(0 if verdict.outcome == "S" and verdict.agrees else EXIT_REFUSED)
+        if injected:
+            click.echo("faults: " + "; ".join(f"{f.name} ({f.what})" for f in injected))
+            click.echo(f"handled: {'yes' if passed else 'NO'}, {why}")
+        for line in lines or []:
+            click.echo(line)
+        if verdict.error is not None:  # where the program stopped, as `krlgen run` says it
+            error = verdict.error
+            where = f"{error['file']}:{error['line']}: " if error["file"] else ""
+            click.echo(f"{where}error: {error['message']}", err=True)
+    sys.exit(0 if passed else EXIT_REFUSED)
 
 
-def _verify_sweep(krc, cell_file, seed, as_json, report_dir, trials, vary, jobs, only_trial):
+def _fault_names(values: tuple[str, ...]) -> tuple[str, ...] | None:
+    """The --fault values as fault names (kebab or snake case; `none` for none); None when the
+    option is not given (the cell file's faults.active then)."""
+    if not values:
+        return None
+    from krlgen.cell import FAULT_NAMES
+
+    names = []
+    for value in values:
+        name = value.strip().lower().replace("-", "_")
+        if name == "none":
+            continue
+        if name not in FAULT_NAMES:
+            raise click.BadParameter(
+                f"{value!r} is no fault; the faults are {', '.join(FAULT_NAMES)}"
+            )
+        if name not in names:
+            names.append(name)
+    return tuple(names)
+
+
+def _verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage):
+    """--faults all: each fault alone, once with `seed`, judged; exit 1 when one was not
+    handled (a silent failure, a runtime error of the program, a result skill.md does not
+    allow, a crashed trial)."""
+    import json
+
+    from verifier.faults import fault_table, run_every_fault
+    from verifier.verify import locate
+
+    try:
+        cell, folder, notes = locate(Path(krc), cell_file)
+        trials = run_every_fault(cell, folder, seed, coverage=coverage)
+    except InputError as exc:
+        _bad_input(exc, "krlgen verify: nothing verified")
+    for note in notes:
+        click.echo(f"note: {note}", err=True)
+    rows = [t.as_json() for t in trials]
+    if report_dir:
+        out = Path(report_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "faults.json").write_text(json.dumps(rows, indent=1) + "\n")
+    lines = _coverage(folder, trials, report_dir, as_json) if coverage else None
+    if as_json:
+        document = rows if lines is None else {"faults": rows, "coverage": lines}
+        click.echo(json.dumps(document, indent=1))
+    else:
+        click.echo(fault_table(trials))
+        for line in lines or []:
+            click.echo(line)
+    sys.exit(0 if all(t.handled for t in trials) else EXIT_REFUSED)
+
+
+def _coverage(folder: Path, runs: list, report_dir: str | None, as_json: bool):
+    """The coverage of the program in `folder` over `runs` (verdicts, a sweep's trial results,
+    the fault trials of --faults all): its JSON object with --json, else its summary lines; with
+    --report the annotated listings too."""
+    from verifier import coverage
+    from verifier.verify import program_tree
+
+    counted = coverage.runs_counted(runs)
+    files = coverage.coverage_of(program_tree(folder), coverage.merge(runs))
+    if report_dir:
+        coverage.write_listings(Path(report_dir), files, counted)
+    return coverage.as_json(files, counted) if as_json else coverage.summary(files, counted)
+
+
+def _verify_sweep(
+    krc,
+    cell_file,
+    seed,
+    as_json,
+    report_dir,
+    trials,
+    vary,
+    jobs,
+    only_trial,
+    coverage=False,
+    faults=None,
+):
     import json
 
     from verifier.sweep import conditions_of, parse_vary, sweep, table
@@ -374,20 +547,51 @@ def _verify_sweep(krc, cell_file, seed, as_json, report_dir, trials, vary, jobs,
 
     workdir = Path(tempfile.mkdtemp(prefix="krlgen-sweep-"))
     notes += programs_for(conditions, cell, workdir)
+    faults = tuple(cell.faults.active) if faults is None else faults
+    if faults:
+        notes.append(f"every trial has the faults {', '.join(faults)} injected")
     for note in notes:
         click.echo(f"note: {note}", err=True)
     if only_trial is not None and only_trial >= trials > 1:
         _fail(f"krlgen verify: --trial {only_trial} is not one of the {trials} trials")
     jobs = jobs or os.cpu_count() or 1
-    sweep(conditions, folder, trials, seed, jobs, progress=not as_json, only_trial=only_trial)
+    sweep(
+        conditions,
+        folder,
+        trials,
+        seed,
+        jobs,
+        progress=not as_json,
+        only_trial=only_trial,
+        coverage=coverage,
+        faults=faults,
+    )
     summaries = [c.summary() for c in conditions]
     every = [r for c in conditions for r in c.results]
+    lines = None
+    if coverage:
+        from verifier.coverage import same_program
+
+        # A condition that ran a rebuilt program with other .src text is not the tree's coverage.
+        own = [c.folder is None or same_program(c.folder, folder) for c in conditions]
+        for c in (c for c, ok in zip(conditions, own) if not ok):
+            vary_text = ", ".join(f"{k}={v}" for k, v in c.vary.items())
+            click.echo(f"note: {vary_text} ran a rebuilt .src: not in the coverage", err=True)
+        counted = [r for r in every if own[r.condition]]
+        lines = _coverage(folder, counted, report_dir, as_json)
     if report_dir:
         from dataclasses import asdict
 
         out = Path(report_dir)
         out.mkdir(parents=True, exist_ok=True)
-        rows = [{"vary": conditions[r.condition].vary, **asdict(r)} for r in every]
+        # One row of results per trial; the lines run are in the coverage (DIR/coverage/).
+        rows = [
+            {
+                "vary": conditions[r.condition].vary,
+                **{k: v for k, v in asdict(r).items() if k != "lines_run"},
+            }
+            for r in every
+        ]
         (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n")
         from verifier.report import write_sweep_pictures
 
@@ -408,9 +612,14 @@ def _verify_sweep(krc, cell_file, seed, as_json, report_dir, trials, vary, jobs,
                 )
     if as_json:
         shown = trials if only_trial is None else 1
-        click.echo(json.dumps({"seed": seed, "trials": shown, "conditions": summaries}, indent=1))
+        document = {"seed": seed, "trials": shown, "conditions": summaries}
+        if lines is not None:
+            document["coverage"] = lines
+        click.echo(json.dumps(document, indent=1))
     else:
         click.echo(table(conditions, trials if only_trial is None else 1))
+        for line in lines or []:
+            click.echo(line)
     import shutil
 
     shutil.rmtree(workdir, ignore_errors=True)

@@ -1,9 +1,14 @@
 """The light barriers of the physical cell: what B1 and B2 decide they see, and when they switch.
 
 Both are bundles of rays that see only the cable (its collision group). B1, the reflex barrier,
-gets light back in proportion to the surface's reflectivity, the part of its spot the cable covers
-and a distance factor (best in the middle of its range, falling off towards the far limit); it
-switches with hysteresis above a threshold, through an integrator: the further the light is above
+gets light back in proportion to the surface's reflectivity, the part of its spot the cable covers,
+weighted by how squarely the round cable faces the lens (a diffuse, Lambertian surface sends back
+less light where it turns away, so the cable's flanks count less than its front), and a distance
+factor (best in the middle of its range, falling off towards the far limit). Its rays only find
+the cable: where it crosses the spot follows from the hit point and the surface normal there, and
+the covered share is then integrated over the whole spot (`SpotCoverage`), so the light rises and
+falls smoothly as the cable passes, not in steps of one ray. B1 switches with hysteresis above a
+threshold, through an integrator: the further the light is above
 (or below) the threshold, the faster the output switches, so its response time grows as the margin
 shrinks, and a pulse shorter than the integration is lost. B2, the one-way barrier, is blocked when
 enough of its beam is covered, whatever the colour; it switches after the cell's response time.
@@ -27,11 +32,10 @@ class ReflexOptics:
     """B1's optics and electronics beyond the cell file's offset, alpha, range and response time."""
 
     reflectivity: dict[str, float] = field(default_factory=lambda: dict(REFLECTIVITY))
-    spot_radius_mm: float = 4.0  # the ring of the 7-ray bundle around the optical axis
-    # The share of the spot's light on the axis; the 6 ring rays share the rest.
-    centre_weight: float = 0.25
-    threshold_on: float = 0.10  # returned light at which the output switches on
-    threshold_off: float = 0.08  # ... and off again (hysteresis)
+    spot_radius_mm: float = 4.0  # the spot where the cable crosses it; the ring of the 7 rays
+    reflectivity_spread: float = 0.1  # relative standard deviation from cable to cable
+    threshold_on: float = 0.08  # returned light at which the output switches on
+    threshold_off: float = 0.07  # ... and off again (hysteresis)
     near_factor: float = 0.7  # distance factor at range_min (1 in the middle of the range)
     far_factor: float = 0.35  # distance factor at range_max; beyond it nothing is seen
     # The response time: a fixed share is the electronics' delay, the rest an integration of the
@@ -39,7 +43,7 @@ class ReflexOptics:
     # switching off) until it reaches `nominal_margin` x that rest of the response time. So the
     # cell's response time is the one for a light twice the threshold (or none at all).
     fixed_share: float = 0.3
-    nominal_margin: float = 1.0
+    nominal_margin: float = 0.5
     jitter: float = 0.15  # relative standard deviation of the integration, drawn per switch
 
 
@@ -142,7 +146,27 @@ def reflex_bundle(spot_radius_mm: float, sight: np.ndarray, up: np.ndarray) -> n
     return np.array([np.zeros(3), *ring])
 
 
-def reflex_weights(optics: ReflexOptics) -> np.ndarray:
-    """The share of the spot's light each ray of `reflex_bundle` carries."""
-    ring = (1.0 - optics.centre_weight) / 6
-    return np.array([optics.centre_weight] + [ring] * 6)
+class SpotCoverage:
+    """The share of B1's light a round cable of `diameter_mm` sends back from a uniform spot of
+    `spot_radius_mm` when its axis passes `offset_mm` beside the spot's centre: the spot's area
+    over the cable, each part weighted by the cosine between the surface normal and the line of
+    sight (Lambert). 1 would be a flat white card over the whole spot; a cable wider than the
+    spot, centred, gives about 0.9."""
+
+    SAMPLES = 401
+
+    def __init__(self, spot_radius_mm: float, diameter_mm: float):
+        r, half = spot_radius_mm, diameter_mm / 2
+        u = np.linspace(-r, r, self.SAMPLES)  # across the spot, perpendicular to the cable
+        chord = 2.0 * np.sqrt(np.maximum(r * r - u * u, 0.0)) / (math.pi * r * r)
+        du = u[1] - u[0]
+        self.offsets_mm = np.linspace(0.0, r + half, 200)
+        share = []
+        for y in self.offsets_mm:
+            w = (u - y) / half
+            facing = np.sqrt(np.maximum(1.0 - w * w, 0.0))
+            share.append(float(np.sum(chord * facing) * du))
+        self.shares = np.array(share)
+
+    def __call__(self, offset_mm: float) -> float:
+        return float(np.interp(abs(offset_mm), self.offsets_mm, self.shares, right=0.0))

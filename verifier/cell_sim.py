@@ -32,9 +32,9 @@ from verifier.barriers import (
     OneWaySwitching,
     ReflexOptics,
     ReflexSwitching,
+    SpotCoverage,
     distance_factor,
     reflex_bundle,
-    reflex_weights,
 )
 from verifier.cable import CABLE_GROUP, SOLID_GROUP, Cable, CableModel, CableShape, settle
 from verifier.gripper import Gripper, GripperBuild
@@ -186,8 +186,15 @@ class CellSim:
         b1 = cell.barriers.b1
         up = self._r0.T @ np.array([0.0, 0.0, 1.0])
         self._bundle = reflex_bundle(reflex.spot_radius_mm, self._sight, up) * MM
-        self._weights = reflex_weights(reflex)
-        self._reflectivity = reflex.reflectivity[c.surface]
+        side = np.cross(self._sight, up)
+        self._side = side / np.linalg.norm(side)  # across the line of sight, horizontal
+        self._coverage = SpotCoverage(reflex.spot_radius_mm, c.diameter)
+        self._cable_radius_m = c.diameter / 2 * MM
+        # This cable's surface: the nominal reflectivity, varied from cable to cable.
+        spread = reflex.reflectivity_spread * float(
+            np.random.default_rng([seed, 2]).standard_normal()
+        )
+        self.reflectivity = reflex.reflectivity[c.surface] * max(0.2, 1.0 + spread)
         self._range = (b1.range_min, b1.range_max)
         n = one_way.rays
         spread = np.linspace(-0.5, 0.5, n) * one_way.beam_diameter_mm if n > 1 else np.zeros(1)
@@ -238,27 +245,48 @@ class CellSim:
         self._wall_start = time.perf_counter()
         self._sim_start = time_s
 
+    # Broken devices (verifier.faults): each sees the valves' commands and the barriers'
+    # switchings before they take effect, and may change them (`valves`, `switchings`).
+    device_faults: tuple = ()
+
     def attach(self, controller) -> None:
         """Start a trial on `controller`: the cell restored, the gripper at the controller's axes,
-        and a tick hook that steps the physics up to each tick and drives the barriers' inputs."""
+        and a tick hook that steps the physics up to each tick and drives the barriers' inputs
+        (and the gripper's feedback inputs, where the cell has them)."""
         self.reset(tuple(controller.main_run.axes), controller.time_s)
         io = self.cell.io
         for index, active in ((io.b1_in, io.b1_active), (io.b2_in, io.b2_active)):
             idle = active == "low"
             if controller.physical_input(index) != idle:
                 controller.set_input(index, idle)
+        self._drive_feedback(controller)
         controller.tick_hooks.append(self)
 
     def __call__(self, controller) -> None:
         io = self.cell.io
         opening = controller.outputs[io.gripper_open_out]
         closing = controller.outputs[io.gripper_close_out]
+        for fault in self.device_faults:
+            opening, closing = fault.valves(opening, closing)
         self.command_gripper(opening, closing)
-        for barrier, time_s, detects in self.follow(controller.time_s, controller.main_run.axes):
+        switches = self.follow(controller.time_s, controller.main_run.axes)
+        for fault in self.device_faults:
+            switches = fault.switchings(switches)
+        for barrier, time_s, detects in switches:
             index, active = (
                 (io.b1_in, io.b1_active) if barrier == "B1" else (io.b2_in, io.b2_active)
             )
             controller.set_input(index, detects if active == "high" else not detects, time_s)
+        self._drive_feedback(controller)
+
+    def _drive_feedback(self, controller) -> None:
+        """The gripper's reed switches onto io.gripper_opened_in and _closed_in, once per tick
+        (the program reads them only after waiting the closing time)."""
+        io = self.cell.io
+        opened, closed = self.gripper.feedback()
+        for index, value in ((io.gripper_opened_in, opened), (io.gripper_closed_in, closed)):
+            if index is not None and controller.physical_input(index) != value:
+                controller.set_input(index, value)
 
     def command_gripper(self, opening: bool, closing: bool) -> None:
         """The two valves: one of them on moves the jaws; both or none keep them where they go."""
@@ -322,12 +350,7 @@ class CellSim:
             physicsClientId=self.client,
         )
         body = self.cable.body if self.cable is not None else None  # no cable: no hits
-        light = 0.0
-        for w, hit in zip(self._weights, hits[:7]):
-            if hit[0] == body:
-                d = hit[2] * self._range[1]
-                light += w * distance_factor(d, *self._range, self.reflex)
-        light *= self._reflectivity
+        light = self._reflex_light([hit for hit in hits[:7] if hit[0] == body], r, p)
         beam = hits[7:]
         covered = sum(1 for hit in beam if hit[0] == body) / len(beam)
         dt = self.physics.dt_s
@@ -338,6 +361,27 @@ class CellSim:
             if switch is not None:
                 self.switches.append((name, switch.time_s, switch.value))
         self.trace.append((self.time_s, light, self.b1.on, covered, self.b2.on))
+
+    def _reflex_light(self, hits: list, r: np.ndarray, p: np.ndarray) -> float:
+        """B1's returned light from the rays that hit the cable: the cable's axis lies one radius
+        behind each hit point along its surface normal, which places it in the spot; the light is
+        then the spot's Lambertian coverage at that offset (SpotCoverage) x reflectivity x the
+        distance factor."""
+        if not hits:
+            return 0.0
+        lens = r @ self._lens + p
+        sight = r @ self._sight
+        side = r @ self._side
+        offsets, depths = [], []
+        for hit in hits:
+            point, normal = np.array(hit[3]), np.array(hit[4])
+            axis = point - self._cable_radius_m * normal
+            offsets.append(float(np.dot(axis - lens, side)))
+            depths.append(float(np.dot(point - lens, sight)))
+        offset_mm = sum(offsets) / len(offsets) / MM
+        d_mm = min(depths) / MM
+        factor = distance_factor(d_mm, *self._range, self.reflex)
+        return self.reflectivity * factor * self._coverage(offset_mm)
 
     def _watch_contacts(self) -> None:
         if self.cable is None:

@@ -34,12 +34,18 @@ class GripperBuild:
     palm_thickness_mm: float = 10.0
     housing_width_mm: float = 50.0  # the body between the flange and the palm
     jaw_mass_kg: float = 0.05
-    jaw_friction: float = 0.8
+    jaw_friction: float = 1.2  # calibrated on E1 (docs/experiments.md)
     gantry_force: float = 5000.0  # N or N m: the robot does not yield to the cable
     position_gain: float = 0.3
     velocity_gain: float = 1.0
     hold_force_n: float = 0.5  # a jaw with less normal force on the cable does not hold it
     prism_tolerance_mm: float = 2.5  # the cable's axis this close to the prism's apex lies in it
+    # The feedback inputs (io.gripper_opened_in, io.gripper_closed_in): two reed switches on the
+    # cylinder. "Open" while each jaw is within opened_switch_mm of its open end; "closed" once
+    # each has moved closed_switch_mm from it, which a jaw pressing on the cable has (it sits in
+    # the V) and so has one closed on nothing. Between the two neither switch is on.
+    opened_switch_mm: float = 2.0
+    closed_switch_mm: float = 3.0
 
 
 class Gripper:
@@ -185,6 +191,13 @@ class Gripper:
                 maxVelocity=self.closing_speed,
                 physicsClientId=self.client,
             )
+
+    def feedback(self) -> tuple[bool, bool]:
+        """The reed switches of the cylinder: (open, closed), see GripperBuild."""
+        q = [pb.getJointState(self.body, j, physicsClientId=self.client)[0] for j in self.JAWS]
+        opened = all(travel <= self.build.opened_switch_mm * MM for travel in q)
+        closed = all(travel >= self.build.closed_switch_mm * MM for travel in q)
+        return opened, closed
 
     def gap_m(self) -> float:
         """The distance between the jaws' faces."""

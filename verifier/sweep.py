@@ -91,6 +91,7 @@ class TrialResult:
     cycle_time_s: float | None = None
     grasp_error_mm: dict | None = None
     crash: str | None = None
+    lines_run: dict | None = None  # with coverage: {file name: {line: n}} (verifier.coverage)
 
 
 @dataclass
@@ -171,13 +172,16 @@ def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list
     return notes
 
 
-def run_trial(job: tuple[Cell, Path, int, int, int]) -> TrialResult:
-    """One trial in a worker; a crash of the trial is caught and reported, not raised."""
+def run_trial(job: tuple[Cell, Path, int, int, int, bool, tuple[str, ...]]) -> TrialResult:
+    """One trial in a worker; a crash of the trial is caught and reported, not raised. The
+    faults named in the job get their parameters from the condition's cell."""
+    from verifier.faults import faults_for
     from verifier.verify import trial
 
-    cell, folder, condition, k, seed = job
+    cell, folder, condition, k, seed, coverage, fault_names = job
     try:
-        verdict = trial(cell, folder, seed)
+        faults = faults_for(cell, fault_names)
+        verdict = trial(cell, folder, seed, coverage=coverage, faults=faults)
     except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the sweep
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(last.filename).name}:{last.lineno}"
@@ -192,6 +196,7 @@ def run_trial(job: tuple[Cell, Path, int, int, int]) -> TrialResult:
         verdict.silent_failure,
         verdict.cycle_time_s,
         verdict.grasp_error_mm,
+        lines_run=verdict.lines_run,
     )
 
 
@@ -203,11 +208,15 @@ def sweep(
     jobs: int,
     progress: bool = False,
     only_trial: int | None = None,
+    coverage: bool = False,
+    faults: tuple[str, ...] = (),
 ) -> list[Condition]:
-    """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes."""
+    """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes;
+    with `coverage` each result carries its lines run (verifier.coverage.merge adds them up).
+    Every trial has the `faults` (names, verifier.faults) injected."""
     numbers = [only_trial] if only_trial is not None else list(range(trials))
     work = [
-        (c.cell, c.folder or folder, i, k, trial_seed(seed, i, k))
+        (c.cell, c.folder or folder, i, k, trial_seed(seed, i, k), coverage, tuple(faults))
         for i, c in enumerate(conditions)
         for k in numbers
     ]

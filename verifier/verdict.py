@@ -33,9 +33,14 @@ class Verdict:
     error: dict | None = None  # a runtime error of the program
     steps: list[dict] = field(default_factory=list)
     events: list[dict] = field(default_factory=list)
+    # With coverage: {file name: {line: times run}} (verifier.coverage); None without.
+    lines_run: dict[str, dict[int, int]] | None = None
 
     def as_json(self) -> dict:
-        return asdict(self)
+        """The verdict as JSON; the lines run are left to verifier.coverage's own object."""
+        out = asdict(self)
+        del out["lines_run"]
+        return out
 
 
 def classify(grasp) -> tuple[str, str]:
@@ -95,8 +100,8 @@ def verdict_of(
     grasp,
     cable_xy: tuple[float, float] | None = None,
 ) -> Verdict:
-    """The verdict of one finished trial; `cable_xy` is where the cable was when the jaws closed
-    (default: where it is now)."""
+    """The verdict of one finished trial; `cable_xy` is where the cable hung before the robot
+    moved (default: where it is now)."""
     outcome, why = classify(grasp)
     code = globals_.get("PICK_RESULT")
     picked = code == RES_OK

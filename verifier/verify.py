@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 
 from krlgen.cell import Cell, load_cell
 from krlgen.diagnostics import Finding, InputError
-from krlgen.output import MANIFEST, read_manifest, sha256
+from krlgen.output import COMMIT_DIR, MANIFEST, interrupted_commit, read_manifest, sha256
 from krlgen.render import PROGRAM_DIR
 from verifier import ast
 from verifier.controller import Controller
@@ -26,6 +26,12 @@ if TYPE_CHECKING:  # matplotlib and the renderer only load for --report
 
 def locate(krc: Path, cell_file: str | None) -> tuple[Cell, Path, list[str]]:
     """The cell, the program folder and notes (edited files) of what `krlgen build` wrote."""
+    if interrupted_commit(krc):
+        message = (
+            f"a krlgen build into {krc} was killed while moving its files into place, so they "
+            "may be part old, part new: build again (it finishes the interrupted build first)"
+        )
+        raise InputError([Finding(str(krc / COMMIT_DIR), 1, 1, message)])
     manifest = read_manifest(krc)
     notes = []
     if cell_file is None:
@@ -99,26 +105,35 @@ def trial(
     until_s: float = 60.0,
     gui: bool = False,
     recorder: TrialRecorder | None = None,
+    coverage: bool = False,
+    faults: tuple = (),
 ) -> Verdict:
     """One seeded trial of the skill in `folder` against the physical cell; a `recorder`
     (verifier.report's, for `--report`; anything with its `attach(controller, sim)` and
-    `finish(controller, sim)`) logs the ticks and renders the cell as it goes."""
+    `finish(controller, sim)`) logs the ticks and renders the cell as it goes. With `coverage`
+    the verdict carries the lines run (verifier.coverage). `faults` (verifier.faults) break the
+    physical cell's devices or change what it is built from."""
     from verifier.cell_sim import CellSim
 
     tree = program_tree(folder)
-    with CellSim(cell, seed, gui=gui, **sim_parameters(cell)) as sim:
+    physical = cell
+    for fault in faults:
+        physical = fault.physical_cell(physical)
+    with_cable = all(fault.with_cable for fault in faults)
+    with CellSim(physical, seed, gui=gui, with_cable=with_cable, **sim_parameters(physical)) as sim:
         controller = Controller(
-            tree, axes=sim.start_axes, input_delay_s=cell.simulation.input_delay
+            tree,
+            axes=sim.start_axes,
+            input_delay_s=cell.simulation.input_delay,
+            coverage=coverage,
         )
+        sim.device_faults = tuple(faults)
         sim.attach(controller)
-        # Where the cable really was when the program closed the jaws (before they moved it).
-        before_grip: list[tuple[float, float] | None] = []
-
-        def watch_close(c: Controller) -> None:
-            if c.outputs[cell.io.gripper_close_out] and not before_grip:
-                before_grip.append(sim.cable_at(cell.skill.start.z))
-
-        controller.tick_hooks.append(watch_close)
+        for fault in faults:
+            fault.attach(controller, sim)
+        # Where the cable hung before the robot moved: what the program measures (the feed may
+        # push it aside later, and the grasp error must not hide that).
+        at_rest = sim.cable_at(cell.skill.start.z)
         if recorder is not None:
             recorder.attach(controller, sim)
         args = tuple(
@@ -129,14 +144,20 @@ def trial(
         if recorder is not None:
             recorder.finish(controller, sim)
         grasp = sim.grasp()
-    cable_xy = before_grip[-1] if before_grip else grasp.cable_xy_mm
-    return verdict_of(cell, seed, result, controller.data_lists(), grasp, cable_xy)
+    cable_xy = at_rest or grasp.cable_xy_mm
+    verdict = verdict_of(cell, seed, result, controller.data_lists(), grasp, cable_xy)
+    if controller.lines_run is not None:
+        from verifier.coverage import lines_by_file
+
+        verdict.lines_run = lines_by_file(controller.lines_run)
+    return verdict
 
 
 def sim_parameters(cell: Cell) -> dict:
     """The physical cell's model parameters from the cell file's `simulation` section."""
     from verifier.barriers import OneWayOptics, ReflexOptics
     from verifier.cable import CableModel
+    from verifier.gripper import GripperBuild
 
     b1, b2 = cell.simulation.b1, cell.simulation.b2
     return {
@@ -146,12 +167,14 @@ def sim_parameters(cell: Cell) -> dict:
                 "coloured_bundle": b1.reflectivity_coloured_bundle,
                 "white_pvc": b1.reflectivity_white_pvc,
             },
+            reflectivity_spread=b1.reflectivity_spread,
             spot_radius_mm=b1.spot_radius,
             threshold_on=b1.threshold_on,
             threshold_off=b1.threshold_off,
             near_factor=b1.near_factor,
             far_factor=b1.far_factor,
             fixed_share=b1.fixed_share,
+            nominal_margin=b1.nominal_margin,
             jitter=b1.jitter,
         ),
         "one_way": OneWayOptics(
@@ -161,6 +184,7 @@ def sim_parameters(cell: Cell) -> dict:
             blocked_share_off=b2.blocked_share_off,
         ),
         "cable_model": CableModel(links=cell.simulation.cable_links),
+        "gripper": GripperBuild(jaw_friction=cell.simulation.jaw_friction),
     }
 
 

@@ -95,8 +95,8 @@ def test_a_cell_without_a_cable_ends_in_nothing_found_after_every_rescan(tmp_pat
     assert trial.end_xy_mm == pytest.approx((start.x, start.y), abs=0.5)  # back at the start
 
 
-def test_a_30_mm_cable_ends_in_object_too_large(tmp_path):
-    thick = CELL.model_copy(update={"cable": CELL.cable.model_copy(update={"diameter": 30.0})})
+def test_a_40_mm_cable_ends_in_object_too_large(tmp_path):
+    thick = CELL.model_copy(update={"cable": CELL.cable.model_copy(update={"diameter": 40.0})})
     trial = pick(tmp_path, thick, seed=1)
     assert trial.data["PICK_RESULT"] == RES_TOO_LARGE
     # B1 was still on when the guard ran out: DS_MAX passed within the scan, not in the jaws.
@@ -108,18 +108,20 @@ def test_a_30_mm_cable_ends_in_object_too_large(tmp_path):
     assert trial.grasp.max_contact_force_n == 0.0  # the gripper never touched it
 
 
-def test_a_feed_too_fast_pushes_the_cable_and_the_retry_feeds_at_half_the_speed(tmp_path):
+def test_a_feed_too_fast_pushes_the_cable_and_the_retries_feed_slower(tmp_path):
     # 0.5 m/s, five times the paper's feed: B2's second edge comes too late to stop before the
-    # palm, which strikes the cable and sets it swinging; after the first close B2 is clear.
-    trial = pick(tmp_path, CELL, seed=9, v_feed=0.5)
+    # palm, which strikes the cable and sets it swinging; after a close B2 is clear, and each
+    # retry feeds at RETRY_FEED_SCALE times the speed of the try before.
+    trial = pick(tmp_path, CELL, seed=3, v_feed=0.5)
     assert trial.grasp.palm_touched
-    assert trial.data["PICK_TRIES"] == 2
+    tries = trial.data["PICK_TRIES"]
+    assert tries == 1 + CELL.skill.retries
     feeds = interrupt_times(trial, CELL.skill.interrupts.b2_begin)
-    assert len(feeds) == 2
-    first, second = (speed_at(trial, t) for t in feeds)
-    assert first == pytest.approx(0.5, rel=0.05)
-    assert second == pytest.approx(0.5 * CELL.skill.retry_feed_scale, rel=0.05)
-    # The slower second try catches the swinging cable and lays it in the prism.
+    assert len(feeds) == tries
+    speeds = [speed_at(trial, t) for t in feeds]
+    expected = [0.5 * CELL.skill.retry_feed_scale**k for k in range(tries)]
+    assert speeds == pytest.approx(expected, rel=0.05)
+    # The slowest try catches the swinging cable and lays it in the prism.
     assert trial.data["PICK_RESULT"] == RES_OK
     assert trial.grasp.held and trial.grasp.in_prism
 

@@ -146,3 +146,40 @@ def test_a_varied_key_that_changes_the_program_runs_a_rebuilt_program(built, run
     assert abs(compensated["grasp_error_mm"]["eta"]["mean"]) < abs(
         plain["grasp_error_mm"]["eta"]["mean"]
     )
+
+
+class _FirstSwitch:
+    """A recorder for verify.trial that keeps the physical cell's barrier switchings."""
+
+    def attach(self, controller, sim) -> None:
+        self.sim = sim
+
+    def finish(self, controller, sim) -> None:
+        self.switches = list(sim.switches)
+
+
+def test_trials_meet_the_12_ms_tick_at_every_phase(built):
+    # The phase of B1's edge against the controller's tick is not drawn separately: the cable's
+    # place (fixture tolerance +/-10 mm, far more than v_S x 12 ms) and the barrier's jitter
+    # draw it. This holds that: over a few seeds, the first edges fall into every third of a tick.
+    from verifier.verify import locate, trial
+
+    cell, folder, _ = locate(built, None)
+    thirds = set()
+    for seed in range(9):
+        recorder = _FirstSwitch()
+        trial(cell, folder, trial_seed(5, 0, seed), until_s=1.6, recorder=recorder)
+        first = next(t for barrier, t, _ in recorder.switches if barrier == "B1")
+        thirds.add(int((first % 0.012) / 0.004))
+    assert thirds == {0, 1, 2}
+
+
+def test_the_reflectivity_varies_from_trial_to_trial():
+    from verifier.cell_sim import CellSim
+    from verifier.verify import sim_parameters
+
+    seen = set()
+    for seed in (1, 2):
+        with CellSim(CELL, seed, with_cable=False, **sim_parameters(CELL)) as sim:
+            seen.add(round(sim.reflectivity, 6))
+    assert len(seen) == 2 and all(0.15 < r < 0.35 for r in seen)
