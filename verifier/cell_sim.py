@@ -424,27 +424,26 @@ class CellSim:
         return float(local[0]), float(local[1])
 
     def grasp(self) -> GraspState:
-        """The cable against the gripper now: held, lying in the prism, where it is."""
+        """The cable against the gripper once the jaws have come to rest: held, lying in the
+        prism, where it is."""
+        self._settle_jaws()
+        press = self._jaw_press()
         r, p = self.gripper.tcp()
         xy = self.cable.point_at_height(p[2]) if self.cable is not None else None
         in_jaws = None
         if xy is not None:
             local = r.T @ (np.array([xy[0], xy[1], p[2]]) - p) / MM
             in_jaws = (float(local[1]), float(local[2]))
-        contacts = []
-        if self.cable is not None:
-            contacts = pb.getContactPoints(
-                bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
-            )
-        press = {link: 0.0 for link in Gripper.JAWS}
-        for contact in contacts:
-            if contact[4] in press:
-                press[contact[4]] += contact[9]
         gap_mm = self.gripper.gap_m() / MM
         build = self.gripper.build
         depth = self.cell.gripper.jaw_depth
+        # Between the jaws: within their faces, or within the V cut into each (a cable clamped
+        # in the grooves has its axis up to the groove's depth behind a face).
+        groove = build.v_depth_mm if self.gripper.shape == "prism" else 0.0
         between = (
-            in_jaws is not None and abs(in_jaws[0]) < gap_mm / 2 and abs(in_jaws[1]) < depth / 2
+            in_jaws is not None
+            and abs(in_jaws[0]) < gap_mm / 2 + groove
+            and abs(in_jaws[1]) < depth / 2
         )
         held = between and all(f >= build.hold_force_n for f in press.values())
         centred = in_jaws is not None and abs(in_jaws[1]) <= build.prism_tolerance_mm
@@ -469,6 +468,44 @@ class CellSim:
             palm_touched=self.palm_touched,
             arm_touched=self.arm_touched,
         )
+
+    # The contact forces of a clamped capsule flicker from one step to the next (0 N in one,
+    # 4 N in the next), so one reading cannot say whether a jaw presses: the jaws' normal force
+    # is the mean over this many physics steps, the gripper and the robot holding still.
+    PRESS_WINDOW_STEPS = 10
+
+    def _settle_jaws(self, longest_s: float = 0.5) -> None:
+        """Step on, the robot holding still, until the jaws stop moving: a cable wedged across
+        them is still being pressed into the V when the program ends, as an operator watching
+        the cell would see; the verdict looks at the grasp once it is done."""
+        if self.cable is None:
+            return
+        still = 0
+        gap = self.gripper.gap_m()
+        for _ in range(round(longest_s / self.physics.dt_s)):
+            self.cable.apply_bending()
+            pb.stepSimulation(physicsClientId=self.client)
+            now = self.gripper.gap_m()
+            still = still + 1 if abs(now - gap) < 2e-6 else 0
+            gap = now
+            if still >= 5:
+                return
+
+    def _jaw_press(self) -> dict[int, float]:
+        """The mean normal force (N) of each jaw on the cable over PRESS_WINDOW_STEPS steps."""
+        press = {link: 0.0 for link in Gripper.JAWS}
+        if self.cable is None:
+            return press
+        n = self.PRESS_WINDOW_STEPS
+        for _ in range(n):
+            self.cable.apply_bending()
+            pb.stepSimulation(physicsClientId=self.client)
+            for contact in pb.getContactPoints(
+                bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
+            ):
+                if contact[4] in press:
+                    press[contact[4]] += contact[9] / n
+        return press
 
     def close(self) -> None:
         """Disconnect the PyBullet client."""

@@ -343,7 +343,7 @@ class Controller(SystemState, MotionStatements):
                 self._advance_time()
                 if self.time_s > until_s + 1e-9:
                     raise KrlRuntimeError(
-                        f"still running after {until_s:g} s of simulated time (--until)"
+                        f"still running after {until_s:g} s of simulated time, the time limit"
                     )
         except KrlRuntimeError as exc:
             error = exc

@@ -518,7 +518,8 @@ def write_sweep_pictures(folder: Path, conditions) -> list[Path]:
     trials = [sum(s["counts"].values()) for s in summaries]
     ax.set_ylabel("trials (%)")
     ax.set_ylim(0, 105)
-    ax.set_title(f"outcomes per condition ({min(trials)}..{max(trials)} trials each)")
+    counts = f"{min(trials)}" if min(trials) == max(trials) else f"{min(trials)}..{max(trials)}"
+    ax.set_title(f"outcomes per condition ({counts} trials each)")
     ax.legend(loc="lower left", fontsize=8)
     fig.tight_layout()
     outcomes = folder / "outcomes.png"
