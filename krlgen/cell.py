@@ -225,14 +225,20 @@ class Simulation(Section):
 FAULT_NAMES = (
     "b1_dead",
     "b1_stuck_on",
+    "b1_latches_on",
     "b2_dead",
     "b2_stuck_on",
     "valve_stuck",
+    "valve_sticks_shut",
+    "valve_sticks_late",
+    "opened_switch_dead",
     "no_cable",
     "cable_too_thick",
+    "cable_at_scan_end",
     "fixture_displaced",
     "detection_delayed",
     "cable_swings",
+    "bad_velocity",
 )
 FaultName = Literal[FAULT_NAMES]
 
@@ -259,6 +265,10 @@ class SwingingCableFault(Section):
     at: quantity(TIME, ge=0, le=60) = 0.0  # after the skill's call
 
 
+class BadVelocityFault(Section):
+    v_scan: quantity(SPEED, ge=-100, le=100) = 3.0  # the caller's V_S, not in 0 < v <= V_PATH_MAX
+
+
 class Faults(Section):
     """The faults a plain `krlgen verify` injects, and the parameters of each (verifier only)."""
 
@@ -267,6 +277,7 @@ class Faults(Section):
     fixture_displaced: DisplacedFixtureFault = DisplacedFixtureFault()
     detection_delayed: DelayedDetectionFault = DelayedDetectionFault()
     cable_swings: SwingingCableFault = SwingingCableFault()
+    bad_velocity: BadVelocityFault = BadVelocityFault()
 
 
 class Cell(Section):
@@ -540,7 +551,8 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
 
 
 def _fault_problems(cell: Cell, directions_ok: bool) -> list[tuple[tuple[str, ...], str]]:
-    """A fault must be one: a cable too thick to grip, a fixture beyond its tolerance."""
+    """A fault must be one: a cable too thick to grip, a velocity the skill must refuse, a
+    fixture beyond its tolerance."""
     faults = cell.faults
     problems: list[tuple[tuple[str, ...], str]] = []
     for n, name in enumerate(faults.active):
@@ -553,6 +565,17 @@ def _fault_problems(cell: Cell, directions_ok: bool) -> list[tuple[tuple[str, ..
                 (
                     f"{cell.thick_cable:g} mm fits the jaws' {cell.gripper.aperture:g} mm "
                     "aperture: that cable is not too thick to grip"
+                ),
+            )
+        )
+    v_path_max = MODELS[cell.robot.model].v_path_max
+    if 0 < faults.bad_velocity.v_scan <= v_path_max:
+        problems.append(
+            (
+                ("faults", "bad_velocity", "v_scan"),
+                (
+                    f"{faults.bad_velocity.v_scan:g} m/s is a good scan velocity "
+                    f"(0 < v <= {v_path_max:g} m/s): the call is not a bad one"
                 ),
             )
         )

@@ -431,6 +431,14 @@ BAD_CELLS = [
         "expects a length in mm, cm, m, got the unit 'deg'",
         "cable_swings: {amplitude: 10 deg}",
     ),
+    (
+        "bad velocity that the skill accepts",
+        "  bending_stiffness: 0.02 N*m^2\n",
+        "  bending_stiffness: 0.02 N*m^2\nfaults:\n  bad_velocity: {v_scan: 0.5 m/s}\n",
+        "faults.bad_velocity.v_scan",
+        "0.5 m/s is a good scan velocity (0 < v <= 2 m/s): the call is not a bad one",
+        "bad_velocity: {v_scan: 0.5 m/s}",
+    ),
 ]
 
 

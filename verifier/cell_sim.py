@@ -245,8 +245,9 @@ class CellSim:
         self._wall_start = time.perf_counter()
         self._sim_start = time_s
 
-    # Broken devices (verifier.faults): each sees the valves' commands and the barriers'
-    # switchings before they take effect, and may change them (`valves`, `switchings`).
+    # Broken devices (verifier.faults): each sees the valves' commands, the barriers'
+    # switchings and the reed switches before they take effect, and may change them
+    # (`valves`, `switchings`, `feedback`).
     device_faults: tuple = ()
 
     def attach(self, controller) -> None:
@@ -284,6 +285,8 @@ class CellSim:
         (the program reads them only after waiting the closing time)."""
         io = self.cell.io
         opened, closed = self.gripper.feedback()
+        for fault in self.device_faults:
+            opened, closed = fault.feedback(opened, closed)
         for index, value in ((io.gripper_opened_in, opened), (io.gripper_closed_in, closed)):
             if index is not None and controller.physical_input(index) != value:
                 controller.set_input(index, value)

@@ -7,8 +7,13 @@ Each fault changes the cell in one place, and `verify.trial` applies it there:
 - the physical cell it is built from (`physical_cell`: a thicker cable, a displaced fixture),
   with or without a cable (`with_cable`);
 - the devices (`CellSim.device_faults`): `valves` sees the valve outputs before the jaws do,
-  `switchings` the barriers' switchings before the controller's inputs do;
-- the running trial (`attach`): an input forced once, or a tick hook of its own.
+  `switchings` the barriers' switchings and `feedback` the reed switches before the
+  controller's inputs do;
+- the running trial (`attach`): an input forced once, or a tick hook of its own;
+- the call (`call`): the velocities the caller passes to the skill.
+
+A fault may be several at once (`Combined`): two devices failing together, when only that
+reaches a branch of the program's error handling.
 
 The parameters come from the cell file's `faults` section. Each fault names the result codes the
 program may end with (`expected`, each with the error of skill.md or the check of the program
@@ -25,7 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from krlgen.cell import FAULT_NAMES, Cell
+from krlgen.cell import FAULT_NAMES, Cell, Tolerance
 from krlgen.diagnostics import Finding, InputError
 from krlgen.frames import rotate
 from verifier.verdict import Verdict
@@ -41,6 +46,7 @@ class Fault:
     # The results skill.md demands, each with the reason; empty: any the cell agrees with.
     expected: ClassVar[dict[str, str]] = {}
     with_cable = True
+    robot_stays = False  # True: the program must end without moving the robot at all
 
     def physical_cell(self, cell: Cell) -> Cell:
         """The cell the physical cell is built from."""
@@ -56,6 +62,52 @@ class Fault:
     def switchings(self, switches: list[tuple[str, float, bool]]) -> list[tuple[str, float, bool]]:
         """The barriers' switchings (barrier, time_s, detects) as the controller's inputs get them."""
         return switches
+
+    def feedback(self, opened: bool, closed: bool) -> tuple[bool, bool]:
+        """The gripper's reed switches (open, closed) as the controller's inputs get them."""
+        return opened, closed
+
+    def call(self, v_scan: float, v_feed: float) -> tuple[float, float]:
+        """The velocities (m/s) the caller passes to the skill."""
+        return v_scan, v_feed
+
+
+class Combined(Fault):
+    """Several faults at once; each hook passes through every part in turn."""
+
+    def __init__(self, name: str, what: str, expected: dict[str, str], parts: tuple[Fault, ...]):
+        self.name, self.what, self.expected, self.parts = name, what, expected, parts
+        self.with_cable = all(p.with_cable for p in parts)
+        self.robot_stays = any(p.robot_stays for p in parts)
+
+    def physical_cell(self, cell):
+        for part in self.parts:
+            cell = part.physical_cell(cell)
+        return cell
+
+    def attach(self, controller, sim) -> None:
+        for part in self.parts:
+            part.attach(controller, sim)
+
+    def valves(self, opening, closing):
+        for part in self.parts:
+            opening, closing = part.valves(opening, closing)
+        return opening, closing
+
+    def switchings(self, switches):
+        for part in self.parts:
+            switches = part.switchings(switches)
+        return switches
+
+    def feedback(self, opened, closed):
+        for part in self.parts:
+            opened, closed = part.feedback(opened, closed)
+        return opened, closed
+
+    def call(self, v_scan, v_feed):
+        for part in self.parts:
+            v_scan, v_feed = part.call(v_scan, v_feed)
+        return v_scan, v_feed
 
 
 class DeadBarrier(Fault):
@@ -98,6 +150,120 @@ class StuckBarrier(Fault):
         return [s for s in switches if s[0] != self.barrier]
 
 
+class LatchedB1(Fault):
+    """B1's output switches on at the cable and then stays on (its output stage latches)."""
+
+    name = "b1_latches_on"
+    what = "B1 switches on at the cable and never off again"
+    expected: ClassVar = {
+        "RES_TOO_LARGE": "object too large (error 2): the guard stopped the scan, no second edge"
+    }
+
+    def attach(self, controller, sim) -> None:
+        self.latched = False
+
+    def switchings(self, switches):
+        out = []
+        for barrier, time_s, detects in switches:
+            if barrier == "B1" and self.latched:
+                continue
+            out.append((barrier, time_s, detects))
+            self.latched = self.latched or (barrier == "B1" and detects)
+        return out
+
+
+class FlickeringB2(Fault):
+    """B2's emitter has a loose contact: the jolt of each start of a motion darkens it for
+    PULSE_S, and B2 reports that as blocked. A feed stops on that pulse at once, a few mm from
+    where it began, and its grasp closes on nothing, the cable untouched."""
+
+    name = "b2_flickers"
+    what = "B2 reports blocked for a moment whenever the gripper starts to move"
+    PULSE_S = 0.03  # longer than two of the controller's 12 ms ticks: the program sees it
+
+    def attach(self, controller, sim) -> None:
+        self.controller = controller
+        self.axes = tuple(controller.main_run.axes)
+        self.moving = False
+        self.blocked = False  # what B2 itself sees
+
+    def switchings(self, switches):
+        now = self.controller.time_s
+        axes = tuple(self.controller.main_run.axes)
+        moving = any(abs(a - b) > 1e-9 for a, b in zip(axes, self.axes))
+        starts, self.moving, self.axes = moving and not self.moving, moving, axes
+        for barrier, _, detects in switches:
+            if barrier == "B2":
+                self.blocked = detects
+        if starts and not self.blocked:
+            return [*switches, ("B2", now, True), ("B2", now + self.PULSE_S, False)]
+        return switches
+
+
+class StickingSpool(Fault):
+    """The gripper valve's spool sticks in the close position at its `at_close`-th close
+    (dirt, a worn seal): from then on the jaws stay closed, whatever the outputs say."""
+
+    name = "spool_sticks"
+
+    def __init__(self, at_close: int):
+        self.at_close = at_close
+        self.what = f"the valve's spool sticks closed at close {at_close}"
+
+    def attach(self, controller, sim) -> None:
+        self.closes, self.closing, self.stuck = 0, False, False
+
+    def valves(self, opening, closing):
+        if self.stuck:
+            return False, True
+        close = closing and not opening
+        if close and not self.closing:
+            self.closes += 1
+            self.stuck = self.closes >= self.at_close
+        self.closing = close
+        return opening, closing
+
+
+def shut_valve(name: str, cell: Cell) -> Combined:
+    """B2 flickering, so that every grasp closes on nothing and is retried (error 3), and the
+    valve's spool sticking closed: at the first close (the open before the retry fails), or at
+    the last try's (the open after the last try fails)."""
+    first = name == "valve_sticks_shut"
+    at_close = 1 if first else cell.skill.retries + 1
+    when = "before the retry" if first else "after the last try"
+    what = (
+        "B2 flickers as the gripper starts each motion, so every grasp closes on nothing; the "
+        "valve's spool sticks closed at the "
+        + ("first close" if first else f"last try's close (close {at_close})")
+    )
+    if cell.io.gripper_opened_in is None:
+        what += " (the cell has no io.gripper_opened_in to see the jaws)"
+        expected = {}
+    else:
+        expected = {"RES_GRIPPER_FAULT": f"the open feedback did not confirm the open {when}"}
+    return Combined(name, what, expected, (FlickeringB2(), StickingSpool(at_close)))
+
+
+class DeadOpenSwitch(Fault):
+    """The reed switch that reports the jaws open never switches (its cable cut, the switch
+    dead): the program sees the jaws not open after step 1."""
+
+    name = "opened_switch_dead"
+
+    def __init__(self, wired: bool):
+        self.what = "the reed switch io.gripper_opened_in never reports the jaws open"
+        if wired:
+            self.expected = {
+                "RES_GRIPPER_FAULT": "the open feedback did not confirm step 1: nothing moved"
+            }
+            self.robot_stays = True
+        else:
+            self.what += " (the cell has none: nothing to see)"
+
+    def feedback(self, opened, closed):
+        return False, closed
+
+
 class StuckValve(Fault):
     """The valves do not move the jaws (no air, a stuck spool): they stay open, as at the start."""
 
@@ -134,6 +300,45 @@ class ThickCable(Fault):
         return cell.model_copy(
             update={"cable": cell.cable.model_copy(update={"diameter": self.diameter_mm})}
         )
+
+
+class CableAtScanEnd(Fault):
+    """The fixture hangs along the gallows (eta) where B1's line of sight ends the scan: B1
+    switches on as the scan stops and never off, its second edge beyond the scan's end. The
+    fault puts the fixture there exactly (its tolerance does not apply)."""
+
+    name = "cable_at_scan_end"
+    expected: ClassVar = {
+        "RES_TOO_LARGE": "the scan ended while B1 still saw the cable: no second edge (error 2)"
+    }
+
+    def __init__(self, cell: Cell):
+        b1, skill, f = cell.barriers.b1, cell.skill, cell.gallows.fixture
+        eta, xi = cell.eta, cell.xi
+        a = math.radians(b1.alpha)  # B1's line of sight: xi turned by alpha (verifier.ideal_cell)
+        sight = (
+            math.cos(a) * xi[0] - math.sin(a) * xi[1],
+            math.sin(a) * xi[0] + math.cos(a) * xi[1],
+        )
+        start, fixture = (skill.start.x, skill.start.y), (f.x, f.y)
+        lens_eta = _dot(start, eta) + b1.offset.eta + skill.max_scan_length
+        ahead = (_dot(fixture, xi) - _dot(start, xi) - b1.offset.xi) / _dot(sight, xi)
+        self.eta_mm = lens_eta + ahead * _dot(sight, eta) - _dot(fixture, eta)
+        self.what = f"the fixture hangs {self.eta_mm:+.0f} mm along eta, where the scan ends"
+
+    def physical_cell(self, cell):
+        eta, f = cell.eta, cell.gallows.fixture
+        moved = f.model_copy(
+            update={"x": f.x + self.eta_mm * eta[0], "y": f.y + self.eta_mm * eta[1]}
+        )
+        gallows = cell.gallows.model_copy(
+            update={"fixture": moved, "fixture_tolerance": Tolerance()}
+        )
+        return cell.model_copy(update={"gallows": gallows})
+
+
+def _dot(a, b) -> float:
+    return sum(x * y for x, y in zip(a, b))
 
 
 class DisplacedFixture(Fault):
@@ -251,6 +456,24 @@ class SwingingCable(Fault):
             )
 
 
+class BadVelocity(Fault):
+    """The caller passes a scan velocity the skill must refuse (more than V_PATH_MAX, or not
+    positive): an operator's typo, m/s for mm/s."""
+
+    name = "bad_velocity"
+    expected: ClassVar = {
+        "RES_BAD_PARAM": "V_S not in 0 < v <= V_PATH_MAX: refused before anything moved"
+    }
+    robot_stays = True
+
+    def __init__(self, v_scan: float):
+        self.v_scan = v_scan
+        self.what = f"the caller passes V_S = {v_scan:g} m/s"
+
+    def call(self, v_scan, v_feed):
+        return self.v_scan, v_feed
+
+
 def _bessel_j0(x: float) -> float:
     """The Bessel function J0 by its series (|x| <= 3 here)."""
     term, total = 1.0, 1.0
@@ -270,14 +493,22 @@ def fault_named(name: str, cell: Cell) -> Fault:
         return DeadBarrier("B2")
     if key == "b1_stuck_on":
         return StuckBarrier("B1")
+    if key == "b1_latches_on":
+        return LatchedB1()
     if key == "b2_stuck_on":
         return StuckBarrier("B2")
     if key == "valve_stuck":
         return StuckValve()
+    if key in ("valve_sticks_shut", "valve_sticks_late"):
+        return shut_valve(key, cell)
+    if key == "opened_switch_dead":
+        return DeadOpenSwitch(cell.io.gripper_opened_in is not None)
     if key == "no_cable":
         return NoCable()
     if key == "cable_too_thick":
         return ThickCable(cell.thick_cable)
+    if key == "cable_at_scan_end":
+        return CableAtScanEnd(cell)
     if key == "fixture_displaced":
         d = f.fixture_displaced
         return DisplacedFixture(d.eta, d.xi, d.z)
@@ -286,6 +517,8 @@ def fault_named(name: str, cell: Cell) -> Fault:
     if key == "cable_swings":
         s = f.cable_swings
         return SwingingCable(s.amplitude, s.direction, s.at)
+    if key == "bad_velocity":
+        return BadVelocity(f.bad_velocity.v_scan)
     raise InputError(
         [Finding("--fault", 1, 1, f"{name!r} is no fault; the faults are {', '.join(FAULT_NAMES)}")]
     )
@@ -312,6 +545,9 @@ def judge(faults: tuple[Fault, ...], verdict: Verdict, cell: Cell) -> tuple[bool
     expected = {r: why for f in faults for r, why in f.expected.items()}
     if expected and result not in expected:
         return False, f"{result}, but skill.md demands {' or '.join(expected)}"
+    moved = [e["t"] for e in verdict.events if e["kind"] == "motion_start"]
+    if moved and any(f.robot_stays for f in faults):
+        return False, f"{result}, but the robot moved (at {moved[0]:.3f} s): it must stay"
     if expected:
         return True, expected[result]
     if verdict.outcome == "U":

@@ -112,7 +112,8 @@ def trial(
     (verifier.report's, for `--report`; anything with its `attach(controller, sim)` and
     `finish(controller, sim)`) logs the ticks and renders the cell as it goes. With `coverage`
     the verdict carries the lines run (verifier.coverage). `faults` (verifier.faults) break the
-    physical cell's devices or change what it is built from."""
+    physical cell's devices, change what it is built from or the velocities the skill is
+    called with."""
     from verifier.cell_sim import CellSim
 
     tree = program_tree(folder)
@@ -136,10 +137,10 @@ def trial(
         at_rest = sim.cable_at(cell.skill.start.z)
         if recorder is not None:
             recorder.attach(controller, sim)
-        args = tuple(
-            ast.RealLiteral(value=v, text=str(v), line=1, column=1)
-            for v in (cell.skill.v_scan, cell.skill.v_feed)
-        )
+        velocities = (cell.skill.v_scan, cell.skill.v_feed)
+        for fault in faults:
+            velocities = fault.call(*velocities)
+        args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in velocities)
         result = controller.run(cell.skill.name, args, until_s)
         if recorder is not None:
             recorder.finish(controller, sim)

@@ -16,11 +16,14 @@ from krlgen.cell import FAULT_NAMES, load_cell
 from krlgen.cli import main
 from krlgen.render import render_skill
 from verifier.faults import Fault, faults_for, judge
+from verifier.verdict import Verdict
 from verifier.verify import trial
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 SEED = 1
 B1_BEGIN, B2_BEGIN = CELL.skill.interrupts.b1_begin, CELL.skill.interrupts.b2_begin
+B1_END, TOO_LARGE = CELL.skill.interrupts.b1_end, CELL.skill.interrupts.too_large
+FIRST_SCAN_S = CELL.skill.max_scan_length / 1000 / CELL.skill.v_scan
 
 
 def program_of(cell, folder: Path) -> Path:
@@ -154,6 +157,92 @@ def test_a_swinging_cable_swings_about_its_amplitude_and_the_program_says_what_h
     assert verdict.agrees and not verdict.silent_failure and handled
 
 
+def test_b1_latched_on_trips_the_too_large_guard_during_the_scan(program):
+    verdict, (handled, _) = with_fault(program, "b1_latches_on")
+    assert verdict.program_result_name == "RES_TOO_LARGE" and verdict.outcome == "U"
+    (begin,) = times(verdict, "interrupt", number=B1_BEGIN)
+    (guard,) = times(verdict, "interrupt", number=TOO_LARGE)
+    assert times(verdict, "interrupt", number=B1_END) == []
+    # The guard's time: DS_MAX at v_S and the margin for detection, to a tick or two.
+    guard_s = CELL.skill.delta_s_max / 1000 / CELL.skill.v_scan + CELL.skill.guard_margin
+    assert guard - begin == pytest.approx(guard_s, abs=0.025)
+    assert handled
+
+
+def test_a_cable_at_the_scan_end_is_too_large_when_the_scan_stops_on_it(program):
+    verdict, (handled, _) = with_fault(program, "cable_at_scan_end")
+    assert verdict.program_result_name == "RES_TOO_LARGE" and verdict.outcome == "U"
+    (begin,) = times(verdict, "interrupt", number=B1_BEGIN)
+    assert begin > FIRST_SCAN_S  # in the last of the scan (it started after the open)
+    # Neither a second edge nor the guard: the scan ended with B1 still on.
+    assert times(verdict, "interrupt", number=B1_END) == []
+    assert times(verdict, "interrupt", number=TOO_LARGE) == []
+    assert handled
+
+
+def test_a_valve_sticking_shut_at_the_first_close_fails_the_open_before_the_retry(program):
+    verdict, (handled, _) = with_fault(program, "valve_sticks_shut")
+    assert verdict.program_result_name == "RES_GRIPPER_FAULT" and verdict.outcome == "U"
+    assert len(times(verdict, "output", index=CELL.io.gripper_close_out, value=True)) == 1
+    # Step 1, then the open before the retry, which the spool does not let through.
+    assert len(times(verdict, "output", index=CELL.io.gripper_open_out, value=True)) == 2
+    assert len(times(verdict, "interrupt", number=B1_BEGIN)) == 1  # no second try
+    assert verdict.max_contact_force_n == 0.0  # the flicker stopped the feed short of the cable
+    assert handled
+
+
+def test_a_valve_sticking_at_the_last_tries_close_fails_the_final_open(program):
+    verdict, (handled, _) = with_fault(program, "valve_sticks_late")
+    assert verdict.program_result_name == "RES_GRIPPER_FAULT" and verdict.outcome == "U"
+    closes = times(verdict, "output", index=CELL.io.gripper_close_out, value=True)
+    opens = times(verdict, "output", index=CELL.io.gripper_open_out, value=True)
+    assert len(closes) == CELL.skill.retries + 1  # every try closed on nothing
+    assert len(opens) == CELL.skill.retries + 2 and opens[-1] > closes[-1]  # and the final open
+    assert handled
+
+
+def test_a_dead_open_switch_is_a_gripper_fault_before_the_robot_moves(program):
+    verdict, (handled, _) = with_fault(program, "opened_switch_dead")
+    assert verdict.program_result_name == "RES_GRIPPER_FAULT" and verdict.outcome == "U"
+    assert times(verdict, "input", index=CELL.io.gripper_opened_in) == []
+    assert times(verdict, "motion_start") == [] and handled
+
+
+def test_a_bad_velocity_is_refused_before_anything_moves(program):
+    verdict, (handled, _) = with_fault(program, "bad_velocity")
+    assert CELL.faults.bad_velocity.v_scan == 3.0
+    assert verdict.program_result_name == "RES_BAD_PARAM" and verdict.outcome == "U"
+    assert times(verdict, "motion_start") == [] and times(verdict, "output") == []
+    assert handled
+
+
+def test_a_fault_that_keeps_the_robot_still_is_not_handled_when_the_robot_moved():
+    moved = Verdict(
+        outcome="U",
+        why="the cable is not between the jaws",
+        program_result=6,
+        program_result_name="RES_BAD_PARAM",
+        agrees=True,
+        silent_failure=False,
+        cycle_time_s=1.0,
+        grasp_error_mm=None,
+        max_contact_force_n=0.0,
+        seed=SEED,
+        events=[{"t": 0.168, "kind": "motion_start", "file": "PICK_DLO.src", "line": 1}],
+    )
+    handled, why = judge(faults_for(CELL, ("bad_velocity",)), moved, CELL)
+    assert not handled and why == "RES_BAD_PARAM, but the robot moved (at 0.168 s): it must stay"
+
+
+def test_without_an_open_feedback_the_open_faults_demand_no_result():
+    io = CELL.io.model_copy(update={"gripper_opened_in": None})
+    blind = CELL.model_copy(update={"io": io})
+    for name in ("opened_switch_dead", "valve_sticks_shut", "valve_sticks_late"):
+        (fault,) = faults_for(blind, (name,))
+        assert fault.expected == {} and not fault.robot_stays, name
+        assert "io.gripper_opened_in" in fault.what, name
+
+
 # --- the command line ---------------------------------------------------------------------
 
 
@@ -169,8 +258,14 @@ def verify(*args):
     return CliRunner().invoke(main, ["verify", *map(str, args)], catch_exceptions=False)
 
 
-def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(built):
-    result = verify(built, "--faults", "all", "--seed", SEED)
+@pytest.fixture(scope="module")
+def every_fault(built):
+    """`--faults all --coverage` on the sample cell, run once for the tests that read it."""
+    return verify(built, "--faults", "all", "--seed", SEED, "--coverage")
+
+
+def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(every_fault):
+    result = every_fault
     assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
     assert lines[0].split()[:4] == ["fault", "program", "result", "outcome"]
@@ -178,7 +273,18 @@ def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(b
     assert list(rows) == list(FAULT_NAMES)
     assert rows["b1_dead"][1:4] == ["RES_NOTHING", "U", "yes"]
     assert rows["valve_stuck"][1:4] == ["RES_GRIPPER_FAULT", "U", "yes"]
+    assert rows["bad_velocity"][1:4] == ["RES_BAD_PARAM", "U", "yes"]
     assert f"{len(FAULT_NAMES)} of {len(FAULT_NAMES)} faults handled" in result.stdout
+
+
+def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every_fault):
+    # Every executable line of PICK_DLO.src, each branch of the error handling included, runs
+    # in one fault's trial or another (the faults that pick the cable run the happy path).
+    lines = every_fault.stdout.splitlines()
+    summary = next(line for line in lines if line.startswith("coverage over"))
+    assert summary.startswith(f"coverage over {len(FAULT_NAMES)} runs:")
+    assert summary.endswith("(100.0 %)"), "\n".join(line for line in lines if "not run" in line)
+    assert "  PICK_DLO.src:" in every_fault.stdout and "not run:" not in every_fault.stdout
 
 
 def test_faults_all_fails_on_a_silent_failure(tmp_path, monkeypatch, sample_text):
