@@ -399,7 +399,8 @@ def verify(
         )
     try:
         cell, folder, notes = locate(Path(krc), cell_file)
-        from verifier.faults import faults_for, judge
+        from verifier.fault_runs import judge
+        from verifier.faults import faults_for
 
         injected = faults_for(cell, fault_names)
         recorder = None
@@ -478,7 +479,7 @@ def _verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage):
     allow, a crashed trial)."""
     import json
 
-    from verifier.faults import fault_table, run_every_fault
+    from verifier.fault_runs import fault_table, run_every_fault
     from verifier.verify import locate
 
     try:
