@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean experiments e1 e1-latency e2 e3
+.PHONY: demo test bench clean experiments e1 e1-latency e2 e2-dsmax e3
 
 # The virtual environment is (re)installed when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -43,7 +43,7 @@ define experiment
 	cat $(OUT)/$(1)/table.txt
 endef
 
-experiments: e1 e1-latency e2 e3
+experiments: e1 e1-latency e2 e2-dsmax e3
 
 e1: $(STAMP)
 	$(call experiment,e1,samples/cell.yaml,--vary $(SPEEDS))
@@ -54,6 +54,11 @@ e1-latency: $(STAMP)
 e2: $(STAMP)
 	$(call experiment,e2-a-white,samples/cable_a_white.yaml,--vary $(SPEEDS))
 	$(call experiment,e2-c,samples/cable_c.yaml,--vary $(SPEEDS))
+
+# E2 again with the largest travel between two edges the aperture allows (not in the paper).
+e2-dsmax: $(STAMP)
+	$(call experiment,e2-a-white-ds199,samples/cable_a_white.yaml,--vary $(SPEEDS) --vary skill.delta_s_max=19.9)
+	$(call experiment,e2-c-ds199,samples/cable_c.yaml,--vary $(SPEEDS) --vary skill.delta_s_max=19.9)
 
 e3: $(STAMP)
 	$(call experiment,e3-d080,samples/cable_c.yaml,--vary skill.v_scan=0.6)

@@ -154,7 +154,7 @@ class Skill(Section):
     acc_path: quantity(ACCELERATION, gt=0, le=10) = 2.0
     vel_ori: quantity(ANGULAR_SPEED, gt=0, le=500) = 90.0
     max_scan_length: quantity(LENGTH, gt=0, le=3000) = 300.0
-    d_max: quantity(LENGTH, gt=0, le=5000) = None  # None: B1's whole range (see Cell.d_max)
+    d_max: quantity(LENGTH, gt=0, le=5000) = None  # None: the safe step (see Cell.d_max)
     delta_s_max: quantity(LENGTH, gt=0, le=200) = 19.0
     rescans: Count = 2
     retries: Count = 2
@@ -295,9 +295,25 @@ class Cell(Section):
 
     @property
     def d_max(self) -> float:
-        """The step towards the gallows before a rescan (mm): by default B1's whole range."""
+        """The step towards the gallows before a rescan (mm): by default the longest that is
+        safe (`safe_rescan_step`), at most B1's whole range."""
+        if self.skill.d_max is not None:
+            return self.skill.d_max
         b1 = self.barriers.b1
-        return self.skill.d_max if self.skill.d_max is not None else b1.range_max - b1.range_min
+        return max(0.0, min(b1.range_max - b1.range_min, self.safe_rescan_step))
+
+    @property
+    def jaw_reach(self) -> float:
+        """How far the jaw tips stand ahead of B1's lens along the feed (mm): the TCP is in the
+        middle of the prism, the tips half the jaw depth beyond it."""
+        return self.gripper.jaw_depth / 2 - self.barriers.b1.offset.xi
+
+    @property
+    def safe_rescan_step(self) -> float:
+        """The longest step along the feed before a rescan that keeps the jaws off the strip the
+        last scan could not see (mm): that strip begins range_max ahead of the lens, and after
+        the step a cable there must still be clear of the jaw tips by its radius."""
+        return self.barriers.b1.range_max - self.jaw_reach - self.cable.diameter / 2
 
     @property
     def thick_cable(self) -> float:
@@ -488,6 +504,14 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
             ("skill", "d_max"),
             f"{cell.d_max:g} mm is more than B1's range {b1.range_min:g}..{b1.range_max:g} mm "
             "covers: a rescan would leave a strip the barrier never sees",
+        )
+    elif cell.d_max > cell.safe_rescan_step + 1e-9:
+        add(
+            ("skill", "d_max"),
+            f"{cell.d_max:g} mm is too long a rescan step: the jaw tips reach "
+            f"{cell.jaw_reach:g} mm ahead of B1's lens, so the rescan would sweep them through "
+            f"a {cell.cable.diameter:g} mm cable that hung just beyond B1's range "
+            f"({b1.range_max:g} mm) in the scan before; at most {cell.safe_rescan_step:g} mm",
         )
     if skill.delta_s_max >= cell.gripper.aperture:
         add(

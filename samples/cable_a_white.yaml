@@ -47,7 +47,7 @@ skill:
   acc_path: 2.0 m/s^2
   vel_ori: 90 deg/s
   max_scan_length: 300 mm
-  d_max: 85 mm
+  d_max: 60 mm               # rescan step; the jaw tips reach 30 mm ahead of B1, so at most 63.5 mm
   delta_s_max: 19 mm
   rescans: 2
   retries: 2

@@ -224,8 +224,16 @@ BAD_CELLS = [
         "kss_profile: krc4",
     ),
     (
+        "rescan step that sweeps the jaws through the unseen strip",
+        "d_max: 60 mm",
+        "d_max: 70 mm",
+        "skill.d_max",
+        "70 mm is too long a rescan step: the jaw tips reach 30 mm ahead of B1's lens",
+        "d_max: 70 mm",
+    ),
+    (
         "rescan step beyond the range",
-        "d_max: 85 mm",
+        "d_max: 60 mm",
         "d_max: 100 mm",
         "skill.d_max",
         "100 mm is more than B1's range 15..100 mm covers",
@@ -324,7 +332,7 @@ BAD_CELLS = [
         "fixture: {x: 150 mm, y: 250 mm",
         "fixture: {x: 400 mm, y: 250 mm",
         "skill.start",
-        "the fixture is 330 mm ahead of B1 along feed_direction; B1 sees 15..270 mm",
+        "the fixture is 330 mm ahead of B1 along feed_direction; B1 sees 15..220 mm",
         START,
     ),
     (
@@ -526,7 +534,7 @@ def test_bare_numbers_are_read_in_the_keys_unit(sample_text, tmp_path):
 
 
 def test_defaults_fill_what_the_cell_leaves_out(sample_text, tmp_path):
-    text = mutate(sample_text, "  d_max: 85 mm\n", "")
+    text = mutate(sample_text, "  d_max: 60 mm", "  ")
     text = mutate(
         text,
         "  interrupts: {b1_begin: 21, b1_end: 22, b2_begin: 23, b2_end: 24, too_large: 25}\n",
@@ -535,5 +543,6 @@ def test_defaults_fill_what_the_cell_leaves_out(sample_text, tmp_path):
     cell_file = tmp_path / "cell.yaml"
     cell_file.write_text(text, encoding="utf-8")
     cell = load_cell(cell_file)
-    assert cell.d_max == pytest.approx(85.0)  # B1's range 15..100 mm
+    # The longest safe rescan step: range_max 100 - jaw tips 30 ahead of B1 - cable radius 6.5.
+    assert cell.d_max == pytest.approx(63.5)
     assert cell.skill.interrupts.b1_begin == 21

@@ -62,7 +62,7 @@ def test_the_skill_picks_the_cable_and_puts_it_in_the_prism(tmp_path):
 
 
 def test_a_cable_off_the_expected_place_is_found_by_a_rescan(tmp_path):
-    far = (FIXTURE[0] + 100.0, FIXTURE[1] - 40.0)  # beyond B1's range at the first scan
+    far = (FIXTURE[0] + 50.0, FIXTURE[1] - 40.0)  # beyond B1's range at the first scan
     controller, _ = run_skill(tmp_path, GeometricCell(far))
     assert data(controller, "PICK_RESULT") == 1
     assert data(controller, "PICK_SCANS") == 2
