@@ -55,8 +55,14 @@ def krl_files(paths: list[Path]) -> tuple[list[Path], list[tuple[str, str]]]:
     problems: list[tuple[str, str]] = []
     for path in paths:
         if path.is_dir():
+            # krlgen's own folder (.krlgen: backups of overwritten files, a build's commit in
+            # progress) holds no program of the tree; backups would shadow the real modules.
             found += sorted(
-                p for p in path.rglob("*") if p.is_file() and p.suffix.lower() in KRL_SUFFIXES
+                p
+                for p in path.rglob("*")
+                if p.is_file()
+                and p.suffix.lower() in KRL_SUFFIXES
+                and ".krlgen" not in p.relative_to(path).parts
             )
         elif path.is_file():
             found.append(path)

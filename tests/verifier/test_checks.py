@@ -249,3 +249,16 @@ def test_everything_krlgen_builds_passes_the_check_without_a_finding(path, tmp_p
     files = render_skill(load_cell(path), str(path))
     written = {rel.split("/")[-1]: data for rel, data in files.items()}
     assert check_files(tmp_path, written, profile="krc1") == []
+
+
+def test_check_of_a_tree_leaves_out_the_backups_of_a_forced_build(tmp_path, run_cli):
+    from conftest import SAMPLES
+
+    out = tmp_path / "KRC"
+    assert run_cli("build", SAMPLES / "cell.yaml", "-o", out).exit_code == 0
+    src = out / "R1" / "Program" / "PICK_DLO.src"
+    src.write_bytes(src.read_bytes().replace(b";Step 1: open the gripper", b";edited"))
+    assert run_cli("build", SAMPLES / "cell.yaml", "-o", out, "--force").exit_code == 0
+    assert list((out / ".krlgen" / "backup").rglob("PICK_DLO.src"))  # the edited file kept
+    result = run_cli("check", out)
+    assert result.exit_code == 0, result.output
