@@ -202,6 +202,10 @@ class CellSim:
         z = cell.barriers.b2.offset_xi * MM
         self._beam_from = np.array([[0.0, reach, z + dz * MM] for dz in spread])
         self._beam_to = np.array([[0.0, -reach, z + dz * MM] for dz in spread])
+        # Every ray's ends in the TCP frame, B1's 7 first: one product per step places them all.
+        lens = self._lens + self._bundle
+        self._rays_from = np.vstack([lens, self._beam_from])
+        self._rays_to = np.vstack([lens + self._sight * (self._range[1] * MM), self._beam_to])
         self.reset()
 
     # --- geometry ----------------------------------------------------------------------------
@@ -341,14 +345,9 @@ class CellSim:
 
     def _sense(self) -> None:
         r, p = self.gripper.tcp()
-        lens = self._lens + self._bundle
-        b1_from = lens @ r.T + p
-        b1_to = (lens + self._sight * (self._range[1] * MM)) @ r.T + p
-        b2_from = self._beam_from @ r.T + p
-        b2_to = self._beam_to @ r.T + p
         hits = pb.rayTestBatch(
-            np.vstack([b1_from, b2_from]).tolist(),
-            np.vstack([b1_to, b2_to]).tolist(),
+            (self._rays_from @ r.T + p).tolist(),
+            (self._rays_to @ r.T + p).tolist(),
             collisionFilterMask=CABLE_GROUP,
             physicsClientId=self.client,
         )
@@ -489,7 +488,7 @@ class CellSim:
             self.cable.apply_bending()
             pb.stepSimulation(physicsClientId=self.client)
             now = self.gripper.gap_m()
-            still = still + 1 if abs(now - gap) < 2e-6 else 0
+            still = still + 1 if abs(now - gap) < 1e-5 else 0  # 2.5 mm/s: at rest
             gap = now
             if still >= 5:
                 return
