@@ -13,38 +13,10 @@ from pathlib import Path
 import click
 
 from krlgen import __version__
+from krlgen.cli_errors import EXIT_BAD_INPUT, EXIT_REFUSED, bad_input, fail, unreachable_start
+from krlgen.cli_verify import coverage_lines, fault_names, verify_every_fault, verify_sweep
 from krlgen.diagnostics import InputError
 from verifier.values import KrlRuntimeError
-
-EXIT_REFUSED = 1
-EXIT_BAD_INPUT = 2
-
-
-def _bad_input(exc: InputError, summary: str) -> None:
-    """Print every finding of bad input, then the summary, and exit 2."""
-    for finding in exc.findings:
-        click.echo(str(finding), err=True)
-    _fail(summary)
-
-
-def _fail(message: str, code: int = EXIT_BAD_INPUT) -> None:
-    click.echo(message, err=True)
-    sys.exit(code)
-
-
-def _unreachable_start(cell_file: str, exc: Exception, summary: str) -> None:
-    """Bad input: the robot cannot stand at the cell's start pose; the finding points at it."""
-    from krlgen.diagnostics import Finding
-    from krlgen.yaml_source import line_of, load_yaml
-
-    try:
-        _, lines = load_yaml(Path(cell_file).read_text(encoding="utf-8-sig"), cell_file)
-    except (OSError, ValueError, InputError):
-        lines = {}
-    message = f"the robot cannot stand there with this robot.base and robot.tool: {exc}"
-    where = line_of(lines, ("skill", "start"))
-    _bad_input(InputError([Finding(cell_file, *where, message, "skill.start")]), summary)
-
 
 # The processes of a sweep or a tune: the same option for both commands.
 jobs_option = click.option(
@@ -95,26 +67,26 @@ def build(cell_file: str, out_dir: str, force: bool, site_templates: str | None)
     if site_templates is not None:
         templates = Path(site_templates)
         if not templates.is_dir():
-            _fail(f"krlgen build: --templates {site_templates}: no such folder")
+            fail(f"krlgen build: --templates {site_templates}: no such folder")
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
-        _fail(f"krlgen build: -o {out_dir}: is a file, not a folder")
+        fail(f"krlgen build: -o {out_dir}: is a file, not a folder")
     try:
         cell = load_cell(cell_file)
         files = render_skill(cell, cell_file, templates)
         report = write_tree(out, files, Path(cell_file), force=force)
     except InputError as exc:
-        _bad_input(exc, f"krlgen build: {cell_file}: nothing written")
+        bad_input(exc, f"krlgen build: {cell_file}: nothing written")
     except OverwriteRefused as exc:
         for path in exc.paths:
             click.echo(f"{path}: changed since krlgen wrote it; not overwritten", err=True)
-        _fail(
+        fail(
             "krlgen build: nothing written; use --force to overwrite (the old files are kept "
             f"as backups in {out / '.krlgen' / 'backup'})",
             EXIT_REFUSED,
         )
     except OSError as exc:
-        _fail(f"krlgen build: cannot write {exc.filename or out_dir}: {exc.strerror}")
+        fail(f"krlgen build: cannot write {exc.filename or out_dir}: {exc.strerror}")
 
     for path in report.finished:
         click.echo(f"finished the build that was interrupted: moved {path} into place")
@@ -237,11 +209,11 @@ def run(
 
     path = Path(program)
     if not path.is_file():
-        _fail(f"krlgen run: {program}: no such file")
+        fail(f"krlgen run: {program}: no such file")
     try:
         values = tuple(parse_argument(a) for a in args)
     except ValueError as exc:
-        _fail(f"krlgen run: --arg: {exc}")
+        fail(f"krlgen run: --arg: {exc}")
     try:
         changes = load_stimulus(Path(stimulus)) if stimulus else []
         cell = None
@@ -253,11 +225,11 @@ def run(
                 values = (cell.skill.v_scan, cell.skill.v_feed)
         controller, result = run_program(path, values, changes, until_s, trace, HOME, profile, cell)
     except InputError as exc:
-        _bad_input(exc, f"krlgen run: {program}: not run")
+        bad_input(exc, f"krlgen run: {program}: not run")
     except KinematicsError as exc:
-        _unreachable_start(cell_file, exc, f"krlgen run: {program}: not run")
+        unreachable_start(cell_file, exc, f"krlgen run: {program}: not run")
     except KrlRuntimeError as exc:
-        _fail(f"krlgen run: {program}: {exc}")
+        fail(f"krlgen run: {program}: {exc}")
     if as_json:
         click.echo(json.dumps(report(controller, result, trace), indent=1))
     else:
@@ -341,7 +313,7 @@ def run(
     "--fault",
     "fault_names",
     multiple=True,
-    callback=lambda ctx, param, values: _fault_names(values),
+    callback=lambda ctx, param, values: fault_names(values),
     metavar="NAME",
     help="Inject the fault NAME into the physical cell (b1_dead, valve_stuck, ...; repeatable; "
     "`none` for none). Default: the cell file's faults.active.",
@@ -378,13 +350,13 @@ def verify(
 
     if every_fault:
         if fault_names is not None or trials is not None or vary or only_trial is not None or gui:
-            _fail(
+            fail(
                 "krlgen verify: --faults all runs each fault alone, once: not with --fault, "
                 "--trials, --vary, --trial or --gui"
             )
-        _verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage)
+        verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage)
     if trials is not None or vary or only_trial is not None:
-        _verify_sweep(
+        verify_sweep(
             krc,
             cell_file,
             seed,
@@ -409,24 +381,24 @@ def verify(
 
             recorder = TrialRecorder(cell)
         if gui and not os.environ.get("DISPLAY"):
-            _fail("krlgen verify: --gui needs a display ($DISPLAY is not set)")
+            fail("krlgen verify: --gui needs a display ($DISPLAY is not set)")
         verdict = trial(
             cell, folder, seed, gui=gui, recorder=recorder, coverage=coverage, faults=injected
         )
     except InputError as exc:
-        _bad_input(exc, "krlgen verify: nothing verified")
+        bad_input(exc, "krlgen verify: nothing verified")
     except KrlRuntimeError as exc:  # the program cannot start: no such routine, a bad data list
         where = f"{exc.file}:{exc.line}" if exc.file else folder / f"{cell.skill.name}.src"
         click.echo(f"{where}: error: {exc.text}", err=True)
-        _fail("krlgen verify: nothing verified")
+        fail("krlgen verify: nothing verified")
     except KinematicsError as exc:
         named = cell_file or read_manifest(Path(krc))["cell_file"]
-        _unreachable_start(named, exc, "krlgen verify: nothing verified")
+        unreachable_start(named, exc, "krlgen verify: nothing verified")
     for note in notes:
         click.echo(f"note: {note}", err=True)
     if report_dir:
         write_report(Path(report_dir), verdict, recorder)
-    lines = _coverage(folder, [verdict], report_dir, as_json) if coverage else None
+    lines = coverage_lines(folder, [verdict], report_dir, as_json) if coverage else None
     # With faults injected, passing means handling them as skill.md demands, not picking.
     passed = verdict.outcome == "S" and verdict.agrees
     if injected:
@@ -450,182 +422,6 @@ def verify(
             where = f"{error['file']}:{error['line']}: " if error["file"] else ""
             click.echo(f"{where}error: {error['message']}", err=True)
     sys.exit(0 if passed else EXIT_REFUSED)
-
-
-def _fault_names(values: tuple[str, ...]) -> tuple[str, ...] | None:
-    """The --fault values as fault names (kebab or snake case; `none` for none); None when the
-    option is not given (the cell file's faults.active then)."""
-    if not values:
-        return None
-    from krlgen.cell import FAULT_NAMES
-
-    names = []
-    for value in values:
-        name = value.strip().lower().replace("-", "_")
-        if name == "none":
-            continue
-        if name not in FAULT_NAMES:
-            raise click.BadParameter(
-                f"{value!r} is no fault; the faults are {', '.join(FAULT_NAMES)}"
-            )
-        if name not in names:
-            names.append(name)
-    return tuple(names)
-
-
-def _verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage):
-    """--faults all: each fault alone, once with `seed`, judged; exit 1 when one was not
-    handled (a silent failure, a runtime error of the program, a result skill.md does not
-    allow, a crashed trial)."""
-    import json
-
-    from verifier.fault_runs import fault_table, run_every_fault
-    from verifier.verify import locate
-
-    try:
-        cell, folder, notes = locate(Path(krc), cell_file)
-        trials = run_every_fault(cell, folder, seed, coverage=coverage)
-    except InputError as exc:
-        _bad_input(exc, "krlgen verify: nothing verified")
-    for note in notes:
-        click.echo(f"note: {note}", err=True)
-    rows = [t.as_json() for t in trials]
-    if report_dir:
-        out = Path(report_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "faults.json").write_text(json.dumps(rows, indent=1) + "\n")
-    lines = _coverage(folder, trials, report_dir, as_json) if coverage else None
-    if as_json:
-        document = rows if lines is None else {"faults": rows, "coverage": lines}
-        click.echo(json.dumps(document, indent=1))
-    else:
-        click.echo(fault_table(trials))
-        for line in lines or []:
-            click.echo(line)
-    sys.exit(0 if all(t.handled for t in trials) else EXIT_REFUSED)
-
-
-def _coverage(folder: Path, runs: list, report_dir: str | None, as_json: bool):
-    """The coverage of the program in `folder` over `runs` (verdicts, a sweep's trial results,
-    the fault trials of --faults all): its JSON object with --json, else its summary lines; with
-    --report the annotated listings too."""
-    from verifier import coverage
-    from verifier.verify import program_tree
-
-    counted = coverage.runs_counted(runs)
-    files = coverage.coverage_of(program_tree(folder), coverage.merge(runs))
-    if report_dir:
-        coverage.write_listings(Path(report_dir), files, counted)
-    return coverage.as_json(files, counted) if as_json else coverage.summary(files, counted)
-
-
-def _verify_sweep(
-    krc,
-    cell_file,
-    seed,
-    as_json,
-    report_dir,
-    trials,
-    vary,
-    jobs,
-    only_trial,
-    coverage=False,
-    faults=None,
-):
-    import json
-
-    from verifier.sweep import conditions_of, parse_vary, sweep, table
-    from verifier.verify import locate
-
-    try:
-        cell, folder, notes = locate(Path(krc), cell_file)
-        conditions = conditions_of(cell, parse_vary(vary))
-    except InputError as exc:
-        _bad_input(exc, "krlgen verify: nothing verified")
-    import tempfile
-
-    from verifier.sweep import programs_for
-
-    workdir = Path(tempfile.mkdtemp(prefix="krlgen-sweep-"))
-    notes += programs_for(conditions, cell, workdir)
-    faults = tuple(cell.faults.active) if faults is None else faults
-    if faults:
-        notes.append(f"every trial has the faults {', '.join(faults)} injected")
-    for note in notes:
-        click.echo(f"note: {note}", err=True)
-    if only_trial is not None and only_trial >= trials > 1:
-        _fail(f"krlgen verify: --trial {only_trial} is not one of the {trials} trials")
-    jobs = jobs or os.cpu_count() or 1
-    sweep(
-        conditions,
-        folder,
-        trials,
-        seed,
-        jobs,
-        progress=not as_json,
-        only_trial=only_trial,
-        coverage=coverage,
-        faults=faults,
-    )
-    summaries = [c.summary() for c in conditions]
-    every = [r for c in conditions for r in c.results]
-    lines = None
-    if coverage:
-        from verifier.coverage import same_program
-
-        # A condition that ran a rebuilt program with other .src text is not the tree's coverage.
-        own = [c.folder is None or same_program(c.folder, folder) for c in conditions]
-        for c in (c for c, ok in zip(conditions, own) if not ok):
-            vary_text = ", ".join(f"{k}={v}" for k, v in c.vary.items())
-            click.echo(f"note: {vary_text} ran a rebuilt .src: not in the coverage", err=True)
-        counted = [r for r in every if own[r.condition]]
-        lines = _coverage(folder, counted, report_dir, as_json)
-    if report_dir:
-        from dataclasses import asdict
-
-        out = Path(report_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        # One row of results per trial; the lines run are in the coverage (DIR/coverage/).
-        rows = [
-            {
-                "vary": conditions[r.condition].vary,
-                **{k: v for k, v in asdict(r).items() if k != "lines_run"},
-            }
-            for r in every
-        ]
-        (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n")
-        from verifier.report import write_sweep_pictures
-
-        write_sweep_pictures(out, conditions)
-        with open(out / "trials.csv", "w", encoding="utf-8") as f:
-            f.write(
-                "condition,vary,trial,seed,outcome,program_result,agrees,silent_failure,"
-                "cycle_time_s,error_eta_mm,error_xi_mm,crash\n"
-            )
-            for r in every:
-                e = r.grasp_error_mm or {}
-                vary_text = ";".join(f"{k}={v}" for k, v in conditions[r.condition].vary.items())
-                f.write(
-                    f"{r.condition},{vary_text},{r.trial},{r.seed},{r.outcome or ''},"
-                    f"{'' if r.program_result is None else r.program_result},{r.agrees},"
-                    f"{r.silent_failure},{r.cycle_time_s or ''},{e.get('eta', '')},"
-                    f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')}\n"
-                )
-    if as_json:
-        shown = trials if only_trial is None else 1
-        document = {"seed": seed, "trials": shown, "conditions": summaries}
-        if lines is not None:
-            document["coverage"] = lines
-        click.echo(json.dumps(document, indent=1))
-    else:
-        click.echo(table(conditions, trials if only_trial is None else 1))
-        for line in lines or []:
-            click.echo(line)
-    import shutil
-
-    shutil.rmtree(workdir, ignore_errors=True)
-    bad = any(r.outcome is None or r.silent_failure for r in every)
-    sys.exit(EXIT_REFUSED if bad else 0)
 
 
 @main.command()
@@ -672,7 +468,7 @@ def tune(
     from verifier.tune import tune as find
 
     if trials is not None and trials < trials_needed(target):
-        _fail(
+        fail(
             f"krlgen tune: {trials} trials cannot show a lower 95 % bound of {target:g} even if "
             f"all succeed; use at least {trials_needed(target)}"
         )
@@ -680,7 +476,7 @@ def tune(
         cell = load_cell(cell_file)
         best, own, steps = find(cell, target, trials, seed, jobs or os.cpu_count() or 1, highest)
     except InputError as exc:
-        _bad_input(exc, f"krlgen tune: {cell_file}: not tuned")
+        bad_input(exc, f"krlgen tune: {cell_file}: not tuned")
     gained = None
     if best is not None and own.cycle_time_s and best.cycle_time_s:
         gained = own.cycle_time_s - best.cycle_time_s
