@@ -93,6 +93,8 @@ def verify_sweep(
     coverage=False,
     faults=None,
 ):
+    """--trials/--vary: the sweep's table (or JSON) and report; exit 1 when a trial crashed or
+    failed silently, else 0."""
     import json
 
     from verifier.sweep import conditions_of, parse_vary, sweep, table
