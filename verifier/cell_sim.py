@@ -476,6 +476,12 @@ class CellSim:
     # is the mean over this many physics steps, the gripper and the robot holding still.
     PRESS_WINDOW_STEPS = 10
 
+    def _step_holding(self) -> None:
+        """One physics step after the program has ended: the robot and the jaws keep their
+        commands, the cable its bending springs."""
+        self.cable.apply_bending()
+        pb.stepSimulation(physicsClientId=self.client)
+
     def _settle_jaws(self, longest_s: float = 0.5) -> None:
         """Step on, the robot holding still, until the jaws stop moving: a cable wedged across
         them is still being pressed into the V when the program ends, as an operator watching
@@ -485,8 +491,7 @@ class CellSim:
         still = 0
         gap = self.gripper.gap_m()
         for _ in range(round(longest_s / self.physics.dt_s)):
-            self.cable.apply_bending()
-            pb.stepSimulation(physicsClientId=self.client)
+            self._step_holding()
             now = self.gripper.gap_m()
             still = still + 1 if abs(now - gap) < 1e-5 else 0  # 2.5 mm/s: at rest
             gap = now
@@ -500,8 +505,7 @@ class CellSim:
             return press
         n = self.PRESS_WINDOW_STEPS
         for _ in range(n):
-            self.cable.apply_bending()
-            pb.stepSimulation(physicsClientId=self.client)
+            self._step_holding()
             for contact in pb.getContactPoints(
                 bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
             ):
