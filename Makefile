@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench clean experiments e1 e1-latency e2 e2-dsmax e3
+.PHONY: demo test fuzz bench clean experiments e1 e1-latency e2 e2-dsmax e3
 
 # The virtual environment is (re)installed when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -21,6 +21,14 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# The property tests long and random: new examples on every run, FUZZ times as many as in
+# `make test` (which draws the same ones every time); failures are kept in .hypothesis/.
+FUZZ ?= 20
+fuzz: $(STAMP)
+	KRLGEN_FUZZ=$(FUZZ) $(BIN)/python -m pytest -p no:cacheprovider --timeout 3600 \
+		tests/test_build_properties.py tests/verifier/test_parser_properties.py \
+		tests/verifier/test_syntax_errors.py tests/verifier/test_verify_properties.py
 
 bench: $(STAMP)
 	$(BIN)/python bench/build_time.py

@@ -228,7 +228,10 @@ def run(
         bad_input(exc, f"krlgen run: {program}: not run")
     except KinematicsError as exc:
         unreachable_start(cell_file, exc, f"krlgen run: {program}: not run")
-    except KrlRuntimeError as exc:
+    except KrlRuntimeError as exc:  # the program cannot start: no such routine, a bad data list
+        if exc.file:
+            click.echo(f"{exc.where}: error: {exc.text}", err=True)
+            fail(f"krlgen run: {program}: not run")
         fail(f"krlgen run: {program}: {exc}")
     if as_json:
         click.echo(json.dumps(report(controller, result, trace), indent=1))
@@ -248,7 +251,7 @@ def run(
         if result.error is not None:
             number = f" (message {result.error.number})" if result.error.number else ""
             click.echo(
-                f"{result.error.file}:{result.error.line}: error: {result.error.text}{number}",
+                f"{result.error.where}: error: {result.error.text}{number}",
                 err=True,
             )
     sys.exit(0 if result.status == "ok" else EXIT_REFUSED)
@@ -388,7 +391,7 @@ def verify(
     except InputError as exc:
         bad_input(exc, "krlgen verify: nothing verified")
     except KrlRuntimeError as exc:  # the program cannot start: no such routine, a bad data list
-        where = f"{exc.file}:{exc.line}" if exc.file else folder / f"{cell.skill.name}.src"
+        where = exc.where if exc.file else folder / f"{cell.skill.name}.src"
         click.echo(f"{where}: error: {exc.text}", err=True)
         fail("krlgen verify: nothing verified")
     except KinematicsError as exc:

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import fuzzing  # noqa: F401  (loads the Hypothesis profile before any test module is imported)
 from krlgen.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent

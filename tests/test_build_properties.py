@@ -6,6 +6,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import SAMPLES
+from fuzzing import examples
 
 SAMPLE = (SAMPLES / "cell.yaml").read_text(encoding="utf-8")
 TOKENS = [
@@ -53,7 +54,9 @@ def mutated_cell(draw) -> str:
 
 
 @settings(
-    max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=examples(120),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(mutated_cell())
 def test_mutated_cell_builds_or_fails_cleanly(tmp_path, run_cli, text):

@@ -250,36 +250,44 @@ class Program:
     def _load_datalist(self, module: ModuleData, dat: ast.DataList, const_eval) -> None:
         system_list = dat.name.startswith("$")
         for decl in dat.items:
-            if isinstance(decl, ast.VarDecl):
-                for item in decl.items:
-                    t = type_of_decl(decl.type_name, item.dims, const_eval)
-                    cell = Cell(item.name.upper(), t, default_value(t, self.types))
-                    if item.init is not None:
-                        try:
-                            cell.value = store(
-                                cell.value, const_eval(item.init), t, self.types, item.name
-                            )
-                        except KrlRuntimeError as exc:
-                            raise exc.at(module.data_file, item.line) from None
-                    module.cells[cell.name] = cell
-                    module.initial[cell.name] = copy.deepcopy(cell.value)
-                    if system_list or decl.is_global:
-                        self.globals.setdefault(cell.name, cell)
-            elif isinstance(decl, ast.SignalDecl):
-                signal = self._signal(decl, const_eval)
-                module.signals[decl.name.upper()] = signal
+            try:
+                self._load_declaration(module, decl, system_list, const_eval)
+            except KrlRuntimeError as exc:
+                # Every finding of a data list is placed at its declaration, so the user sees
+                # the .dat's line, not the .src that happens to be started.
+                raise exc.at(module.data_file, decl.line, decl.column) from None
+
+    def _load_declaration(self, module: ModuleData, decl, system_list: bool, const_eval) -> None:
+        if isinstance(decl, ast.VarDecl):
+            for item in decl.items:
+                t = type_of_decl(decl.type_name, item.dims, const_eval)
+                cell = Cell(item.name.upper(), t, default_value(t, self.types))
+                if item.init is not None:
+                    try:
+                        cell.value = store(
+                            cell.value, const_eval(item.init), t, self.types, item.name
+                        )
+                    except KrlRuntimeError as exc:
+                        raise exc.at(module.data_file, item.line, item.column) from None
+                module.cells[cell.name] = cell
+                module.initial[cell.name] = copy.deepcopy(cell.value)
                 if system_list or decl.is_global:
-                    self.global_signals.setdefault(signal.name, signal)
-            elif isinstance(decl, ast.ImportDecl):
-                target = decl.path.strip().lstrip("/").split("/")[-1]
-                mod_name, _, var = target.partition("..")
-                module.imports[decl.name.upper()] = Import(
-                    decl.name.upper(), mod_name.upper(), var.upper()
-                )
-            elif isinstance(decl, ast.ExtDecl):
-                module.externals[decl.name.upper()] = decl
-            elif isinstance(decl, ast.DataInit):
-                self._data_init(module, decl, const_eval)
+                    self.globals.setdefault(cell.name, cell)
+        elif isinstance(decl, ast.SignalDecl):
+            signal = self._signal(decl, const_eval)
+            module.signals[decl.name.upper()] = signal
+            if system_list or decl.is_global:
+                self.global_signals.setdefault(signal.name, signal)
+        elif isinstance(decl, ast.ImportDecl):
+            target = decl.path.strip().lstrip("/").split("/")[-1]
+            mod_name, _, var = target.partition("..")
+            module.imports[decl.name.upper()] = Import(
+                decl.name.upper(), mod_name.upper(), var.upper()
+            )
+        elif isinstance(decl, ast.ExtDecl):
+            module.externals[decl.name.upper()] = decl
+        elif isinstance(decl, ast.DataInit):
+            self._data_init(module, decl, const_eval)
 
     def _signal(self, decl: ast.SignalDecl, const_eval) -> Signal:
         def io(expr) -> tuple[str, int]:
@@ -299,9 +307,7 @@ class Program:
         while isinstance(name, (ast.Index, ast.Member)):
             name = name.value
         if not isinstance(name, ast.Name) or name.name.upper() not in module.cells:
-            raise KrlRuntimeError("data-list initialisation of an undeclared name").at(
-                module.data_file, decl.line
-            )
+            raise KrlRuntimeError("data-list initialisation of an undeclared name")
         cell = module.cells[name.name.upper()]
         ref: Ref = CellRef(cell, self.types)
         if isinstance(target, ast.Index):

@@ -16,19 +16,28 @@ from krlgen.frames import Frame
 
 
 class KrlRuntimeError(Exception):
-    """A runtime error as the controller shows it: message number (0 if unknown) and text."""
+    """A runtime error as the controller shows it: message number (0 if unknown) and text, and
+    where it happened (file, 1-based line and column; column 0 where only the line is known)."""
 
-    def __init__(self, text: str, number: int = 0, file: str = "", line: int = 0):
+    def __init__(self, text: str, number: int = 0, file: str = "", line: int = 0, column: int = 0):
         super().__init__(text)
         self.text = text
         self.number = number
         self.file = file
         self.line = line
+        self.column = column
 
-    def at(self, file: str, line: int) -> KrlRuntimeError:
+    def at(self, file: str, line: int, column: int = 0) -> KrlRuntimeError:
+        """This error placed at `file:line[:column]`, unless it already knows where it is."""
         if not self.file:
-            self.file, self.line = file, line
+            self.file, self.line, self.column = file, line, column
         return self
+
+    @property
+    def where(self) -> str:
+        """`file:line:column`, `file:line` or `file`, as far as the place is known."""
+        place = [self.file] + [str(n) for n in (self.line, self.column) if n]
+        return ":".join(place[: 3 if self.line else 1])
 
 
 class _Unset:

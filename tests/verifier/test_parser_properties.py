@@ -7,6 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import SAMPLES
+from fuzzing import examples
 from krlgen.cell import load_cell
 from krlgen.render import render_skill
 from verifier.checks import check_tree
@@ -93,26 +94,28 @@ def parse_and_check(data: bytes, name: str) -> None:
     assert all(f.line >= 1 for f in findings)
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(150), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated(SRC))
 def test_mutated_source_parses_or_raises_a_krl_syntax_error(data):
     parse_and_check(data, "PICK_DLO.src")
 
 
-@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(100), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated(DAT))
 def test_mutated_data_list_parses_or_raises_a_krl_syntax_error(data):
     parse_and_check(data, "PICK_DLO.dat")
 
 
-@settings(max_examples=100, deadline=None)
+@settings(max_examples=examples(100), deadline=None)
 @given(st.binary(max_size=300))
 def test_random_bytes_parse_or_raise_a_krl_syntax_error(data):
     parse_and_check(data, "RANDOM.src")
 
 
 @settings(
-    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=examples(60),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(mutated(SRC))
 def test_check_and_run_of_a_mutated_program_end_cleanly(tmp_path, run_cli, data):

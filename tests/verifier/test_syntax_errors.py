@@ -6,6 +6,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from fuzzing import examples
 from verifier.parser import KrlSyntaxError, parse_text
 
 
@@ -158,7 +159,7 @@ _PROGRAM = (
 )
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(60), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     st.integers(0, len(_PROGRAM) - 1),
     st.integers(0, 8),

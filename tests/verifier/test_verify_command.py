@@ -64,3 +64,18 @@ def test_gui_without_a_display_is_refused(built, run_cli, monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     result = run_cli("verify", built, "--gui")
     assert result.exit_code == 2 and "--gui needs a display" in result.stderr
+
+
+def test_a_bad_signal_in_the_data_list_is_named_at_its_dat_line(built, run_cli):
+    # Found by the property test: `SIGNAL B1_IN IN[17]` (the `$` lost) was reported against the
+    # .src without a line, so the user could not find it.
+    data_list = built / "R1" / "Program" / "PICK_DLO.dat"
+    text = data_list.read_bytes().decode("ascii")
+    assert text.count("SIGNAL B1_IN $IN[17]") == 1
+    data_list.write_bytes(text.replace("SIGNAL B1_IN $IN[17]", "SIGNAL B1_IN IN[17]").encode())
+    line = text[: text.index("SIGNAL B1_IN")].count("\n") + 1
+    message = "error: SIGNAL B1_IN: IN is not modelled, only $IN and $OUT"
+    for command in (["verify", built], ["run", built / "R1" / "Program" / "PICK_DLO.src"]):
+        result = run_cli(*command)
+        assert result.exit_code == 2, result.output
+        assert result.stderr.splitlines()[0] == f"{data_list}:{line}:1: {message}"

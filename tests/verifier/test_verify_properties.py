@@ -14,13 +14,14 @@ import shutil
 import pytest
 import yaml
 from click.testing import CliRunner
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from test_build_properties import mutated_cell
 from test_parser_properties import DAT, SRC, mutated
 
 import verifier.verify
 from conftest import SAMPLES
+from fuzzing import examples
 from krlgen.cli import main
 
 SAMPLE_CELL = yaml.safe_load((SAMPLES / "cell.yaml").read_text(encoding="utf-8"))
@@ -150,7 +151,9 @@ def assert_clear_ending(result, files: list) -> None:
             assert line.startswith("note: ") or re.match(RUNTIME_ERROR, line), line
 
 
-SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(
+    max_examples=examples(30), deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 
 @SETTINGS
@@ -171,7 +174,7 @@ def test_a_cell_with_a_value_at_or_past_its_limits_ends_in_a_verdict_or_a_clear_
     assert_clear_ending(verify(krc, "--cell", cell), [cell, krc])
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=examples(25), deadline=None)
 @given(random_document() | st.binary(max_size=200).map(lambda b: b.decode("latin-1")))
 def test_a_random_document_as_the_cell_file_is_a_clear_error(built, text):
     krc, examples, count = built
@@ -200,8 +203,10 @@ def test_a_tree_with_a_mutated_program_ends_in_a_verdict_or_a_clear_error(built,
     assert_clear_ending(verify(tree), [tree / "R1" / "Program" / "PICK_DLO.src"])
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(20), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated(DAT))
+# Found by this test: the error named the .src without a line, not the .dat and its line.
+@example(DAT.replace(b"SIGNAL B1_IN $IN[17]", b"SIGNAL B1_IN IN[17]"))
 def test_a_tree_with_a_mutated_data_list_ends_in_a_verdict_or_a_clear_error(built, data):
     tree = tree_with(built, dat=data)
     assert_clear_ending(verify(tree), [tree / "R1" / "Program" / "PICK_DLO.dat"])
