@@ -19,9 +19,9 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from krl_corpus import corpus
 
-from verifier.checks import check_tree
-from verifier.parser import krl_parser, parse_file
-from verifier.program_tree import load_tree
+from verifier.krl.checks import check_tree
+from verifier.krl.parser import krl_parser, parse_file
+from verifier.krl.program_tree import load_tree
 
 GOAL = 30_000
 

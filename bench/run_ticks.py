@@ -16,14 +16,14 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from krlgen.cell import load_cell
-from krlgen.render import render_skill
-from verifier import ast
-from verifier.controller import Controller
-from verifier.ideal_cell import IdealCell
-from verifier.parser import decode_source, parse_text
-from verifier.program_tree import KrlModule, ProgramTree
-from verifier.run import start_axes
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import load_cell
+from verifier.cell.ideal_cell import IdealCell
+from verifier.controller.kinematics import start_axes
+from verifier.controller.krc import Controller
+from verifier.krl import ast
+from verifier.krl.parser import decode_source, parse_text
+from verifier.krl.program_tree import KrlModule, ProgramTree
 
 GOAL_US = 100.0
 

@@ -1,7 +1,7 @@
 """Benchmark: one trial of `krlgen verify` on the sample cell (seed 1, about 2.7 s simulated).
 
 Run by hand: `.venv/bin/python bench/verify_trial.py [runs]`. Builds samples/cell.yaml into a
-temporary tree and, after the imports, times `verifier.verify.trial` `runs` times (goal: at most
+temporary tree and, after the imports, times `verifier.trial.verify.trial` `runs` times (goal: at most
 0.6 s of CPU time on one core, median). A first trial logs the controller's axes and gripper
 valves at every tick; replaying them into a fresh CellSim without the controller and the
 interpreter gives the cost of the physics of the same trial alone, and the verifier's overhead
@@ -21,11 +21,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from krlgen.cell import load_cell
-from krlgen.output import write_tree
-from krlgen.render import PROGRAM_DIR, render_skill
-from verifier.cell_sim import CellSim
-from verifier.verify import sim_parameters, trial
+from krlgen.generate.output import write_tree
+from krlgen.generate.render import PROGRAM_DIR, render_skill
+from krlgen.model.cell import load_cell
+from verifier.cell.physical_cell import CellSim
+from verifier.trial.verify import sim_parameters, trial
 
 SEED = 1
 GOAL_TRIAL_S = 0.6

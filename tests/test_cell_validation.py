@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from conftest import SAMPLE_CELLS, line_of, mutate
-from krlgen.cell import load_cell
-from krlgen.diagnostics import InputError
+from krlgen.model.cell import load_cell
+from krlgen.model.diagnostics import InputError
 
 START = "start: {x: 80 mm, y: 70 mm, z: 800 mm, a: 0 deg, b: 90 deg, c: 0 deg}"
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from krlgen.frames import Frame, abc_of, rotation_abc
+from krlgen.model.frames import Frame, abc_of, rotation_abc
 
 ANGLES = [
     (0, 0, 0),

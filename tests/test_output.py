@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 from conftest import ROOT, SAMPLES
-from krlgen.output import MANIFEST, read_manifest, sha256, write_tree
+from krlgen.generate.output import MANIFEST, read_manifest, sha256, write_tree
 
 CELL = SAMPLES / "cell.yaml"
 SRC = Path("R1/Program/PICK_DLO.src")
@@ -130,7 +130,7 @@ def test_a_signal_during_the_commit_waits_until_every_file_is_in_place(tmp_path)
     out = tmp_path / "KRC"
     script = f"""
 import os, signal
-import krlgen.output as output
+import krlgen.generate.output as output
 real_replace = os.replace
 def replace(src, dst):
     if not getattr(replace, "sent", False):

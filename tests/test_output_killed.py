@@ -20,8 +20,8 @@ from pathlib import Path
 import pytest
 
 from conftest import ROOT, SAMPLES
-from krlgen.output import MANIFEST, interrupted_commit
-from verifier.program_tree import krl_files
+from krlgen.generate.output import MANIFEST, interrupted_commit
+from verifier.krl.program_tree import krl_files
 
 OLD_CELL = SAMPLES / "cell.yaml"
 NEW_CELL = SAMPLES / "cable_c.yaml"
@@ -31,8 +31,8 @@ CHILD = r"""
 import os, signal, sys
 from pathlib import Path
 
-import krlgen.output as output
-import krlgen.render as render
+import krlgen.generate.output as output
+import krlgen.generate.render as render
 
 point, signame, cell, out = sys.argv[1:]
 out = Path(out)

@@ -7,8 +7,8 @@ import typing
 from pydantic import BaseModel
 
 from conftest import ROOT
-from krlgen.cell import Cell, FrameSpec, Offset, Point, Tolerance
-from krlgen.render import RESULTS
+from krlgen.generate.render import RESULTS
+from krlgen.model.cell import Cell, FrameSpec, Offset, Point, Tolerance
 
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 VALUE_SECTIONS = (FrameSpec, Point, Offset, Tolerance)  # documented as one value each
@@ -47,8 +47,8 @@ def _block(start: str) -> str:
 
 def test_the_readme_caller_example_checks_clean_and_picks_the_cable(tmp_path, run_cli):
     from conftest import SAMPLES
-    from krlgen.cell import load_cell
-    from krlgen.render import render_skill
+    from krlgen.generate.render import render_skill
+    from krlgen.model.cell import load_cell
 
     for name, text in (
         ("CELL_MAIN.src", _block("DEF CELL_MAIN( )")),

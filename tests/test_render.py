@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 from conftest import SAMPLE_CELLS, SAMPLES, mutate
-from krlgen.cell import load_cell
-from krlgen.diagnostics import InputError
-from krlgen.literals import check_krl_text, krl, krl_text
-from krlgen.render import render_skill
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import load_cell
+from krlgen.model.diagnostics import InputError
+from krlgen.model.literals import check_krl_text, krl, krl_text
 
 GOLDEN = Path(__file__).parent / "golden"
 CELL = SAMPLES / "cell.yaml"

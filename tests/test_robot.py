@@ -2,8 +2,8 @@
 
 import pytest
 
-from krlgen.frames import Frame
-from krlgen.robot import KR15, reach_problem, wrist_point
+from krlgen.model.frames import Frame
+from krlgen.model.robot import KR15, reach_problem, wrist_point
 
 
 def test_home_is_reachable_with_a2_minus_90_and_a3_90():

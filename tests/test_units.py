@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from krlgen.units import ANGLE, LENGTH, SPEED, TIME, parse_quantity
+from krlgen.model.units import ANGLE, LENGTH, SPEED, TIME, parse_quantity
 
 
 @pytest.mark.parametrize(

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from verifier.controller import HOME, Controller
-from verifier.program_tree import load_tree
+from verifier.controller.krc import HOME, Controller
+from verifier.krl.program_tree import load_tree
 
 
 def controller_for(folder: Path, files: dict[str, str], **options) -> Controller:

@@ -1,6 +1,6 @@
 """The generated pick program against the physical cell when things go wrong: no cable, a cable too
 thick for the jaws, a feed too fast for the cable. Each is one seeded trial, run as
-`verifier.verify.trial` runs it; the program's own result must name what happened."""
+`verifier.trial.verify.trial` runs it; the program's own result must name what happened."""
 
 from __future__ import annotations
 
@@ -11,14 +11,14 @@ from pathlib import Path
 import pytest
 
 from conftest import SAMPLES
-from krlgen.cell import Cell, load_cell
-from krlgen.render import render_skill
-from verifier import ast
-from verifier.cell_sim import CellSim, GraspState
-from verifier.controller import Controller, RunResult
-from verifier.kinematics import tcp_pose
-from verifier.program_tree import load_tree
-from verifier.verify import sim_parameters
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import Cell, load_cell
+from verifier.cell.physical_cell import CellSim, GraspState
+from verifier.controller.kinematics import tcp_pose
+from verifier.controller.krc import Controller, RunResult
+from verifier.krl import ast
+from verifier.krl.program_tree import load_tree
+from verifier.trial.verify import sim_parameters
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 RES_OK, RES_NOTHING, RES_TOO_LARGE = 1, 2, 3

@@ -12,16 +12,15 @@ import pybullet as pb
 import pytest
 
 from conftest import SAMPLES
-from krlgen.cell import load_cell
-from krlgen.frames import Frame
-from krlgen.render import render_skill
-from verifier import ast
-from verifier.arm import Arm
-from verifier.cell_sim import CellSim
-from verifier.controller import Controller
-from verifier.kinematics import flange_pose, link_frames, solve
-from verifier.program_tree import load_tree
-from verifier.run import start_axes
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import load_cell
+from krlgen.model.frames import Frame
+from verifier.cell.arm import Arm
+from verifier.cell.physical_cell import CellSim
+from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
+from verifier.controller.krc import Controller
+from verifier.krl import ast
+from verifier.krl.program_tree import load_tree
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 TICK = 0.012

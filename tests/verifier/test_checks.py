@@ -6,8 +6,8 @@ import pytest
 from tests_support import check_files, check_program
 
 from conftest import SAMPLE_CELLS
-from krlgen.cell import load_cell
-from krlgen.render import render_skill
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import load_cell
 
 
 def findings_for(src: str, dat: str | None = None, profile: str = "krc1", name: str = "PROG"):

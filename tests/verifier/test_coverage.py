@@ -9,8 +9,9 @@ import pytest
 from run_support import run_text
 
 from conftest import SAMPLES
-from verifier.controller import Controller
-from verifier.coverage import (
+from verifier.controller.krc import Controller
+from verifier.krl.program_tree import load_tree
+from verifier.trial.coverage import (
     coverage_of,
     executable_lines,
     lines_by_file,
@@ -20,7 +21,6 @@ from verifier.coverage import (
     same_program,
     summary,
 )
-from verifier.program_tree import load_tree
 
 DAT = "DEFDAT PROG\n  DECL INT N=0\n  DECL INT K=0\n  DECL INT HITS=0\nENDDAT\n"
 # Line numbers matter: the tests below name them.
@@ -98,7 +98,7 @@ def test_merge_adds_the_counts_of_runs_and_skips_runs_without_coverage(tmp_path)
 
 
 def test_merge_takes_the_verdicts_of_fault_trials_and_skips_crashed_ones():
-    # The shapes of verifier.faults' FaultTrial and a Verdict: only their attributes matter.
+    # The shapes of verifier.trial.faults' FaultTrial and a Verdict: only their attributes matter.
     fault = SimpleNamespace(verdict=SimpleNamespace(lines_run={"PROG.src": {7: 1}}))
     crashed = SimpleNamespace(verdict=None)
     trials = [fault, crashed, SimpleNamespace(lines_run={"PROG.src": {7: 2, 9: 1}})]

@@ -10,15 +10,15 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-import verifier.fault_runs
+import verifier.experiments.fault_runs
 from conftest import SAMPLES, mutate
-from krlgen.cell import FAULT_NAMES, load_cell
 from krlgen.cli import main
-from krlgen.render import render_skill
-from verifier.fault_runs import judge
-from verifier.faults import Fault, faults_for
-from verifier.verdict import Verdict
-from verifier.verify import trial
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import FAULT_NAMES, load_cell
+from verifier.experiments.fault_runs import judge
+from verifier.trial.faults import Fault, faults_for
+from verifier.trial.verdict import Verdict
+from verifier.trial.verify import trial
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 SEED = 1
@@ -289,7 +289,9 @@ def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every
 
 
 def test_faults_all_fails_on_a_silent_failure(tmp_path, monkeypatch, sample_text):
-    monkeypatch.setattr(verifier.fault_runs, "FAULT_NAMES", ("b1_stuck_on", "valve_stuck"))
+    monkeypatch.setattr(
+        verifier.experiments.fault_runs, "FAULT_NAMES", ("b1_stuck_on", "valve_stuck")
+    )
     cell_file = tmp_path / "cell.yaml"
     text = mutate(sample_text, "  gripper_opened_in: 11", "  # no feedback")
     cell_file.write_text(mutate(text, "  gripper_closed_in: 12", "  # none"), encoding="utf-8")

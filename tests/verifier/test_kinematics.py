@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from krlgen.frames import Frame, rotation_abc
-from krlgen.robot import KR15, reach_problem, wrist_point
-from verifier.kinematics import (
+from krlgen.model.frames import Frame, rotation_abc
+from krlgen.model.robot import KR15, reach_problem, wrist_point
+from verifier.controller.kinematics import (
     HOME_AXES_DEG,
     KinematicsError,
     check_axis_limits,

@@ -7,10 +7,10 @@ from dataclasses import replace
 
 import pytest
 
-from krlgen.frames import Frame
-from krlgen.robot import KR15
-from verifier.kinematics import KinematicsError
-from verifier.motion import (
+from krlgen.model.frames import Frame
+from krlgen.model.robot import KR15
+from verifier.controller.kinematics import KinematicsError
+from verifier.controller.motion import (
     AXIS_RAMP_TIME_S,
     BRAKE_F_FACTOR,
     MainRun,
@@ -18,7 +18,7 @@ from verifier.motion import (
     MotionParams,
     axis_acceleration_max,
 )
-from verifier.paths import rotation_between
+from verifier.controller.paths import rotation_between
 
 FLANGE_DOWN = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)
 TOOL = Frame(z=200.0)

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from verifier import ast
-from verifier.parser import parse_text
+from verifier.krl import ast
+from verifier.krl.parser import parse_text
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -623,8 +623,8 @@ ENDFCT
 
 
 def _generated_files() -> dict[str, bytes]:
-    from krlgen.cell import load_cell
-    from krlgen.render import render_skill
+    from krlgen.generate.render import render_skill
+    from krlgen.model.cell import load_cell
 
     files = {}
     for cell_file in sorted((REPO / "samples").glob("*.yaml")):
@@ -634,7 +634,7 @@ def _generated_files() -> dict[str, bytes]:
 
 
 def test_every_sample_cell_renders_files_that_parse(tmp_path):
-    from verifier.parser import parse_file
+    from verifier.krl.parser import parse_file
 
     files = _generated_files()
     assert any(name.endswith("PICK_DLO.src") for name in files)
@@ -650,7 +650,7 @@ def test_every_sample_cell_renders_files_that_parse(tmp_path):
 
 
 def test_generated_program_parses_fast():
-    from verifier.parser import decode_source, krl_parser
+    from verifier.krl.parser import decode_source, krl_parser
 
     krl_parser()
     data = next(d for n, d in _generated_files().items() if n.endswith("PICK_DLO.src"))

@@ -8,11 +8,11 @@ from hypothesis import strategies as st
 
 from conftest import SAMPLES
 from fuzzing import examples
-from krlgen.cell import load_cell
-from krlgen.render import render_skill
-from verifier.checks import check_tree
-from verifier.parser import KrlSyntaxError, decode_source, parse_text
-from verifier.program_tree import KrlModule, ProgramTree
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import load_cell
+from verifier.krl.checks import check_tree
+from verifier.krl.parser import KrlSyntaxError, decode_source, parse_text
+from verifier.krl.program_tree import KrlModule, ProgramTree
 
 FILES = render_skill(load_cell(SAMPLES / "cell.yaml"), "cell.yaml")
 SRC = FILES["R1/Program/PICK_DLO.src"]

@@ -1,6 +1,6 @@
 """The generated pick program, run by the interpreter against the ideal cell (no physics).
 
-The ideal cell's barriers are pure geometry (verifier.ideal_cell); that is enough to drive every
+The ideal cell's barriers are pure geometry (verifier.cell.ideal_cell); that is enough to drive every
 branch of the skill's logic. The physical cell (PyBullet, the barriers' response) is the
 verifier's.
 """
@@ -14,12 +14,12 @@ import pytest
 from run_support import data
 
 from conftest import SAMPLES
-from krlgen.cell import load_cell
-from krlgen.render import render_skill
-from verifier.controller import Controller
-from verifier.ideal_cell import IdealCell
-from verifier.kinematics import solve, tcp_pose
-from verifier.program_tree import load_tree
+from krlgen.generate.render import render_skill
+from krlgen.model.cell import load_cell
+from verifier.cell.ideal_cell import IdealCell
+from verifier.controller.kinematics import solve, tcp_pose
+from verifier.controller.krc import Controller
+from verifier.krl.program_tree import load_tree
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 
@@ -36,7 +36,7 @@ def run_skill(tmp_path: Path, sensor: GeometricCell, v_scan: float = 0.2, v_feed
     )
     controller = Controller(load_tree([tmp_path]), axes=tuple(axes))
     controller.tick_hooks.append(sensor)
-    from verifier import ast
+    from verifier.krl import ast
 
     args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in (v_scan, v_feed))
     result = controller.run("PICK_DLO", args, until_s=60.0)
@@ -45,7 +45,7 @@ def run_skill(tmp_path: Path, sensor: GeometricCell, v_scan: float = 0.2, v_feed
 
 
 def KR15():
-    from krlgen.robot import KR15 as model
+    from krlgen.model.robot import KR15 as model
 
     return model
 
@@ -104,7 +104,7 @@ def test_the_callers_settings_are_restored(tmp_path):
 
 
 def test_latency_compensation_moves_the_measured_middle_back_along_the_motion(tmp_path):
-    from verifier.sweep import cell_with
+    from verifier.experiments.sweep import cell_with
 
     errors = {}
     for on in (False, True):
@@ -127,7 +127,7 @@ def test_latency_compensation_moves_the_measured_middle_back_along_the_motion(tm
         )
         controller = Controller(load_tree([folder]), axes=tuple(axes))
         controller.tick_hooks.append(IdealCell(cell))
-        from verifier import ast
+        from verifier.krl import ast
 
         args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in (0.6, 0.1))
         result = controller.run("PICK_DLO", args, until_s=60.0)

@@ -10,15 +10,15 @@ from click.testing import CliRunner
 from matplotlib.image import imread
 
 from conftest import SAMPLES
-from krlgen.cell import load_cell
 from krlgen.cli import main
-from verifier import ast
-from verifier.controller import Controller
-from verifier.ideal_cell import IdealCell
-from verifier.program_tree import load_tree
-from verifier.report import INTERRUPT_GID, TrialRecorder, timeline_figure
-from verifier.run import start_axes
-from verifier.verify import locate, trial
+from krlgen.model.cell import load_cell
+from verifier.cell.ideal_cell import IdealCell
+from verifier.controller.kinematics import start_axes
+from verifier.controller.krc import Controller
+from verifier.krl import ast
+from verifier.krl.program_tree import load_tree
+from verifier.trial.report import INTERRUPT_GID, TrialRecorder, timeline_figure
+from verifier.trial.verify import locate, trial
 
 SEED = 1
 

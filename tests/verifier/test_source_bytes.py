@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from verifier import ast
-from verifier.parser import decode_source, parse_file, parse_text
+from verifier.krl import ast
+from verifier.krl.parser import decode_source, parse_file, parse_text
 
 _LATIN1_COMMENT = "DEF T()\n;Pr\xfcfe die Greiferstellung \xb0\nX=1\nEND\n"
 

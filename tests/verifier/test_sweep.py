@@ -7,9 +7,16 @@ import json
 import pytest
 
 from conftest import SAMPLES
-from krlgen.cell import load_cell
-from krlgen.diagnostics import InputError
-from verifier.sweep import cell_with, conditions_of, parse_vary, sweep, trial_seed, wilson
+from krlgen.model.cell import load_cell
+from krlgen.model.diagnostics import InputError
+from verifier.experiments.sweep import (
+    cell_with,
+    conditions_of,
+    parse_vary,
+    sweep,
+    trial_seed,
+    wilson,
+)
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 
@@ -162,7 +169,7 @@ def test_trials_meet_the_12_ms_tick_at_every_phase(built):
     # The phase of B1's edge against the controller's tick is not drawn separately: the cable's
     # place (fixture tolerance +/-10 mm, far more than v_S x 12 ms) and the barrier's jitter
     # draw it. This holds that: over a few seeds, the first edges fall into every third of a tick.
-    from verifier.verify import locate, trial
+    from verifier.trial.verify import locate, trial
 
     cell, folder, _ = locate(built, None)
     thirds = set()
@@ -175,8 +182,8 @@ def test_trials_meet_the_12_ms_tick_at_every_phase(built):
 
 
 def test_the_reflectivity_varies_from_trial_to_trial():
-    from verifier.cell_sim import CellSim
-    from verifier.verify import sim_parameters
+    from verifier.cell.physical_cell import CellSim
+    from verifier.trial.verify import sim_parameters
 
     seen = set()
     for seed in (1, 2):

@@ -7,7 +7,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fuzzing import examples
-from verifier.parser import KrlSyntaxError, parse_text
+from verifier.krl.parser import KrlSyntaxError, parse_text
 
 
 def error_of(text: str) -> KrlSyntaxError:

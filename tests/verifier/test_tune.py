@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 
 from conftest import SAMPLES
-from verifier.sweep import wilson
-from verifier.tune import trials_needed
+from verifier.experiments.sweep import wilson
+from verifier.experiments.tune import trials_needed
 
 
 def test_trials_needed_is_the_fewest_whose_bound_can_reach_the_target():

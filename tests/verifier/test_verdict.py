@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import pytest
 
 from conftest import SAMPLES
-from krlgen.cell import load_cell
-from verifier.cell_sim import GraspState
-from verifier.verdict import classify, grasp_error, verdict_of
+from krlgen.model.cell import load_cell
+from verifier.cell.physical_cell import GraspState
+from verifier.trial.verdict import classify, grasp_error, verdict_of
 
 CELL = load_cell(SAMPLES / "cell.yaml")
 
@@ -29,7 +29,7 @@ def grasp(held=True, in_prism=True, struck=False, where=(0.0, 0.0)) -> GraspStat
 
 @dataclass
 class Finished:
-    """A finished run as verdict_of reads it (verifier.controller.RunResult's fields)."""
+    """A finished run as verdict_of reads it (verifier.controller.krc.RunResult's fields)."""
 
     time_s: float = 2.5
     error: object = None

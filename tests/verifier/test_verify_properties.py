@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 from test_build_properties import mutated_cell
 from test_parser_properties import DAT, SRC, mutated
 
-import verifier.verify
+import verifier.trial.verify
 from conftest import SAMPLES
 from fuzzing import examples
 from krlgen.cli import main
@@ -105,14 +105,14 @@ def random_document(draw) -> str:
 @pytest.fixture(scope="module", autouse=True)
 def short_trials():
     """Every trial of this module stops after TRIAL_S of simulated time."""
-    real_trial = verifier.verify.trial
+    real_trial = verifier.trial.verify.trial
 
     def trial(*args, **kwargs):
         kwargs["until_s"] = TRIAL_S
         return real_trial(*args, **kwargs)
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(verifier.verify, "trial", trial)
+        patch.setattr(verifier.trial.verify, "trial", trial)
         yield
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from verifier.checks import check_tree
-from verifier.program_tree import load_tree
+from verifier.krl.checks import check_tree
+from verifier.krl.program_tree import load_tree
 
 
 def check_files(folder: Path, files: dict[str, str | bytes], profile: str = "krc1"):

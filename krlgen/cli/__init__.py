@@ -1,0 +1,5 @@
+"""The command line, the top layer: one click group over the generator and the verifier."""
+
+from krlgen.cli.commands import main
+
+__all__ = ["main"]

@@ -1,0 +1,741 @@
+"""The cell file: what a robot programmer writes about the cell, validated into a typed `Cell`.
+
+Sections: robot, io, gripper, barriers, skill, gallows, cable, and the verifier's simulation and
+faults (the faults `krlgen verify` injects, verifier.trial.faults). Each quantity has one unit (mm,
+deg, m/s, s ...; see `krlgen.model.units`) and may be written with it (`20 mm`). Validation happens in two
+layers: pydantic checks each key on its own (type, range, unknown and missing keys), then
+`consistency_problems` checks what only the keys together can say (B1's range against d_max, the
+start pose against the robot's reach, interrupt numbers against the controller). Every finding
+names the file, the line and the key path.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from krlgen.model.diagnostics import Finding, InputError
+from krlgen.model.frames import Frame, rotate
+from krlgen.model.literals import check_krl_text, krl_name_problem
+from krlgen.model.robot import MODELS, reach_problem, wrist_point
+from krlgen.model.units import (
+    ACCELERATION,
+    ANGLE,
+    ANGULAR_SPEED,
+    BENDING_STIFFNESS,
+    DIMENSIONLESS,
+    FORCE,
+    LENGTH,
+    LINEAR_DENSITY,
+    SPEED,
+    TIME,
+    quantity,
+)
+from krlgen.model.yaml_source import line_of, load_yaml
+
+Mm = quantity(LENGTH, ge=-10000, le=10000)
+Deg = quantity(ANGLE, ge=-360, le=360)
+Count = Annotated[int, Field(ge=0, le=20)]
+
+
+class Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+
+
+class FrameSpec(Section):
+    """A KRL FRAME: x, y, z in mm; a, b, c in degrees (KUKA's Z, Y', X'' angles)."""
+
+    x: Mm
+    y: Mm
+    z: Mm
+    a: Deg = 0.0
+    b: Deg = 0.0
+    c: Deg = 0.0
+
+    @property
+    def frame(self) -> Frame:
+        return Frame(self.x, self.y, self.z, self.a, self.b, self.c)
+
+
+class Point(Section):
+    x: Mm
+    y: Mm
+    z: Mm
+
+
+class Tolerance(Section):
+    x: quantity(LENGTH, ge=0, le=500) = 0.0
+    y: quantity(LENGTH, ge=0, le=500) = 0.0
+    z: quantity(LENGTH, ge=0, le=500) = 0.0
+
+
+class Robot(Section):
+    model: Literal["KR 15"] = "KR 15"
+    controller: Literal["KR C1", "KR C2", "KR C4"] = "KR C1"
+    kss_profile: Literal["krc1", "krc2", "krc4"] = "krc1"
+    base: FrameSpec
+    tool: FrameSpec
+
+
+IoNumber = Annotated[int, Field(ge=1, le=8192)]
+
+
+class Io(Section):
+    gripper_open_out: IoNumber
+    gripper_close_out: IoNumber
+    gripper_opened_in: IoNumber | None = None
+    gripper_closed_in: IoNumber | None = None
+    b1_in: IoNumber
+    b2_in: IoNumber
+    b1_active: Literal["high", "low"] = "high"
+    b2_active: Literal["high", "low"] = "high"
+
+
+class Gripper(Section):
+    aperture: quantity(LENGTH, gt=0, le=200) = 20.0
+    jaw_shape: Literal["prism", "flat"] = "prism"
+    jaw_depth: quantity(LENGTH, gt=0, le=200) = 40.0
+    closing_time: quantity(TIME, gt=0, le=10) = 0.15
+    force_limit: quantity(FORCE, gt=0, le=2000) = 20.0
+
+
+class Offset(Section):
+    """A place relative to the TCP, in the directions of the skill (at the start orientation)."""
+
+    eta: Mm = 0.0
+    xi: Mm = 0.0
+    z: Mm = 0.0
+
+
+class ReflexBarrier(Section):
+    offset: Offset
+    alpha: quantity(ANGLE, gt=-45, lt=45) = 0.0
+    range_min: quantity(LENGTH, ge=0, le=5000) = 15.0
+    range_max: quantity(LENGTH, gt=0, le=5000) = 100.0
+    response_time: quantity(TIME, gt=0, le=1) = 0.015
+
+
+class OneWayBarrier(Section):
+    offset_xi: Mm = 0.0
+    response_time: quantity(TIME, gt=0, le=1) = 0.001
+
+
+class Barriers(Section):
+    b1: ReflexBarrier
+    b2: OneWayBarrier = OneWayBarrier()
+
+
+InterruptNumber = Annotated[int, Field(ge=1, le=128)]
+
+
+class Interrupts(Section):
+    b1_begin: InterruptNumber = 21
+    b1_end: InterruptNumber = 22
+    b2_begin: InterruptNumber = 23
+    b2_end: InterruptNumber = 24
+    too_large: InterruptNumber = 25
+
+
+Direction = Annotated[list[float], Field(min_length=3, max_length=3)]
+
+
+class Skill(Section):
+    name: str = "PICK_DLO"
+    comment: str = "Pick up a hanging cable form"
+    start: FrameSpec
+    scan_direction: Direction
+    feed_direction: Direction
+    v_scan: quantity(SPEED, gt=0) = 0.2
+    v_feed: quantity(SPEED, gt=0) = 0.1
+    v_move: quantity(SPEED, gt=0) = 0.25
+    acc_path: quantity(ACCELERATION, gt=0, le=10) = 2.0
+    vel_ori: quantity(ANGULAR_SPEED, gt=0, le=500) = 90.0
+    max_scan_length: quantity(LENGTH, gt=0, le=3000) = 300.0
+    d_max: quantity(LENGTH, gt=0, le=5000) = None  # None: the safe step (see Cell.d_max)
+    delta_s_max: quantity(LENGTH, gt=0, le=200) = 19.0
+    rescans: Count = 2
+    retries: Count = 2
+    retry_feed_scale: quantity(DIMENSIONLESS, gt=0, lt=1) = 0.5
+    max_feed_length: quantity(LENGTH, gt=0, le=3000) = 150.0
+    latency_compensation: bool = False
+    guard_timer: Annotated[int, Field(ge=1, le=64)] = 1
+    guard_margin: quantity(TIME, ge=0, le=1) = 0.04
+    interrupts: Interrupts = Interrupts()
+
+
+class Gallows(Section):
+    fixture: Point
+    fixture_tolerance: Tolerance = Tolerance()
+
+
+class Cable(Section):
+    form: str
+    length: quantity(LENGTH, gt=0, le=5000)
+    diameter: quantity(LENGTH, gt=0, le=200)
+    mass_per_length: quantity(LINEAR_DENSITY, gt=0, le=20)
+    surface: Literal["black_tape", "white_pvc", "coloured_bundle"]
+    rest_bend: quantity(ANGLE, ge=0, le=180) = 40.0
+    bend_uncertainty: quantity(ANGLE, ge=0, le=90) = 15.0
+    bending_stiffness: quantity(BENDING_STIFFNESS, gt=0, le=100) = 0.02
+
+
+Share = quantity(DIMENSIONLESS, ge=0, le=1)
+
+
+class ReflexModel(Section):
+    """How the simulated B1 turns returned light into a switching output (verifier only)."""
+
+    reflectivity_black_tape: Share = 0.25
+    reflectivity_coloured_bundle: Share = 0.55
+    reflectivity_white_pvc: Share = 0.9
+    reflectivity_spread: Share = 0.1
+    spot_radius: quantity(LENGTH, gt=0, le=50) = 4.0
+    threshold_on: quantity(DIMENSIONLESS, gt=0, le=1) = 0.08
+    threshold_off: quantity(DIMENSIONLESS, gt=0, le=1) = 0.07
+    near_factor: Share = 0.7
+    far_factor: Share = 0.35
+    fixed_share: Share = 0.3
+    nominal_margin: quantity(DIMENSIONLESS, gt=0, le=100) = 0.5
+    jitter: quantity(DIMENSIONLESS, ge=0, le=1) = 0.15
+
+
+class OneWayModel(Section):
+    """How the simulated B2's beam decides it is blocked (verifier only)."""
+
+    beam_diameter: quantity(LENGTH, gt=0, le=20) = 1.6
+    rays: Annotated[int, Field(ge=1, le=25)] = 5
+    blocked_share_on: quantity(DIMENSIONLESS, gt=0, le=1) = 0.5
+    blocked_share_off: quantity(DIMENSIONLESS, ge=0, le=1) = 0.3
+
+
+class Simulation(Section):
+    """The physical cell's model parameters that no data sheet gives (verifier only)."""
+
+    b1: ReflexModel = ReflexModel()
+    b2: OneWayModel = OneWayModel()
+    input_delay: quantity(TIME, ge=0, le=0.05) = 0.002
+    jaw_friction: quantity(DIMENSIONLESS, gt=0, le=5) = 1.2
+    cable_links: Annotated[int, Field(ge=4, le=30)] = 20
+
+
+# The faults `krlgen verify --fault NAME` injects into the physical cell (verifier.trial.faults).
+FAULT_NAMES = (
+    "b1_dead",
+    "b1_stuck_on",
+    "b1_latches_on",
+    "b2_dead",
+    "b2_stuck_on",
+    "valve_stuck",
+    "valve_sticks_shut",
+    "valve_sticks_late",
+    "opened_switch_dead",
+    "no_cable",
+    "cable_too_thick",
+    "cable_at_scan_end",
+    "fixture_displaced",
+    "detection_delayed",
+    "cable_swings",
+    "bad_velocity",
+)
+FaultName = Literal[FAULT_NAMES]
+
+
+class ThickCableFault(Section):
+    diameter: quantity(LENGTH, gt=0, le=200) = None  # None: 1.5 x the aperture (Cell.thick_cable)
+
+
+class DisplacedFixtureFault(Section):
+    """Where the fixture really hangs against gallows.fixture, along the skill's directions."""
+
+    eta: Mm = 0.0
+    xi: Mm = 60.0
+    z: Mm = 0.0
+
+
+class DelayedDetectionFault(Section):
+    ticks: Annotated[int, Field(ge=1, le=50)] = 3
+
+
+class SwingingCableFault(Section):
+    amplitude: quantity(LENGTH, gt=0, le=200) = 10.0  # at the grasp height (the start's z)
+    direction: Literal["eta", "xi"] = "eta"
+    at: quantity(TIME, ge=0, le=60) = 0.0  # after the skill's call
+
+
+class BadVelocityFault(Section):
+    v_scan: quantity(SPEED, ge=-100, le=100) = 3.0  # the caller's V_S, not in 0 < v <= V_PATH_MAX
+
+
+class Faults(Section):
+    """The faults a plain `krlgen verify` injects, and the parameters of each (verifier only)."""
+
+    active: list[FaultName] = []
+    cable_too_thick: ThickCableFault = ThickCableFault()
+    fixture_displaced: DisplacedFixtureFault = DisplacedFixtureFault()
+    detection_delayed: DelayedDetectionFault = DelayedDetectionFault()
+    cable_swings: SwingingCableFault = SwingingCableFault()
+    bad_velocity: BadVelocityFault = BadVelocityFault()
+
+
+class Cell(Section):
+    """A whole cell file."""
+
+    robot: Robot
+    io: Io
+    gripper: Gripper = Gripper()
+    barriers: Barriers
+    skill: Skill
+    gallows: Gallows
+    cable: Cable
+    simulation: Simulation = Simulation()
+    faults: Faults = Faults()
+
+    @property
+    def d_max(self) -> float:
+        """The step towards the gallows before a rescan (mm): by default the longest that is
+        safe (`safe_rescan_step`), at most B1's whole range."""
+        if self.skill.d_max is not None:
+            return self.skill.d_max
+        b1 = self.barriers.b1
+        return max(0.0, min(b1.range_max - b1.range_min, self.safe_rescan_step))
+
+    @property
+    def jaw_reach(self) -> float:
+        """How far the jaw tips stand ahead of B1's lens along the feed (mm): the TCP is in the
+        middle of the prism, the tips half the jaw depth beyond it."""
+        return self.gripper.jaw_depth / 2 - self.barriers.b1.offset.xi
+
+    @property
+    def safe_rescan_step(self) -> float:
+        """The longest step along the feed before a rescan that keeps the jaws off the strip the
+        last scan could not see (mm): that strip begins range_max ahead of the lens, and after
+        the step a cable there must still be clear of the jaw tips by its radius."""
+        return self.barriers.b1.range_max - self.jaw_reach - self.cable.diameter / 2
+
+    @property
+    def thick_cable(self) -> float:
+        """The diameter of the cable of fault cable_too_thick (mm): by default 1.5 x the aperture."""
+        diameter = self.faults.cable_too_thick.diameter
+        return diameter if diameter is not None else 1.5 * self.gripper.aperture
+
+    @property
+    def eta(self) -> tuple[float, float, float]:
+        return _unit(self.skill.scan_direction)
+
+    @property
+    def xi(self) -> tuple[float, float, float]:
+        return _unit(self.skill.feed_direction)
+
+
+def _unit(v: list[float]) -> tuple[float, float, float]:
+    n = math.sqrt(sum(c * c for c in v))
+    return (v[0] / n, v[1] / n, v[2] / n)
+
+
+def _dot(p: tuple[float, ...], q: tuple[float, ...]) -> float:
+    return sum(a * b for a, b in zip(p, q))
+
+
+# The controller's limits per KSS profile. KR C1 numbers are assumptions (README, "Model
+# assumptions"): the I/O count of the KR C1 and its number of timers are not in our sources, so
+# the smallest plausible values are used, which any later controller also accepts.
+IO_COUNT = {"krc1": 1024, "krc2": 4096, "krc4": 8192}
+TIMER_COUNT = {"krc1": 16, "krc2": 32, "krc4": 64}
+PROFILE_OF_CONTROLLER = {"KR C1": "krc1", "KR C2": "krc2", "KR C4": "krc4"}
+
+# Names the generated module uses itself; the module may not be called like one of them.
+GENERATED_NAMES = frozenset(
+    [
+        "ALIGN",
+        "BACK_OFF",
+        "EDGE_RESULT",
+        "FEED_XI",
+        "FIND_CABLE",
+        "GRIPPER_CLOSE",
+        "GRIPPER_OPEN",
+        "MOVED",
+        "SCAN_ETA",
+        "TOO_LARGE",
+        "WATCHED_LIN",
+        "WATCH_START",
+        "B1_BEGIN",
+        "B1_END",
+        "B2_BEGIN",
+        "B2_END",
+    ]
+)
+
+
+def interrupt_problem(number: int, profile: str) -> str | None:
+    """Why `number` may not be a user interrupt on this controller, or None."""
+    if number == 3:
+        return "3 is reserved: the standard programs declare IR_STOPM ($STOPMESS) with it"
+    if 40 <= number <= 80:
+        return f"{number} lies in 40..80, which the controller reserves for the system"
+    if number == 19 and profile == "krc4":
+        return "19 is taken by the brake test on KSS 8"
+    return None
+
+
+def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """What the keys of a cell say together that is wrong, as (key path, message) pairs."""
+    problems: list[tuple[tuple[str, ...], str]] = []
+
+    def add(path: tuple[str, ...], message: str) -> None:
+        problems.append((path, message))
+
+    robot, io, skill, b1, b2 = cell.robot, cell.io, cell.skill, cell.barriers.b1, cell.barriers.b2
+    profile = robot.kss_profile
+    model = MODELS[robot.model]
+
+    if PROFILE_OF_CONTROLLER[robot.controller] != profile:
+        add(
+            ("robot", "kss_profile"),
+            f"{profile!r} does not fit the {robot.controller}, whose profile is "
+            f"{PROFILE_OF_CONTROLLER[robot.controller]!r}",
+        )
+
+    # Strings that reach the KRL files.
+    name_problem = krl_name_problem(skill.name)
+    if name_problem:
+        add(("skill", "name"), name_problem)
+    elif skill.name.upper() in GENERATED_NAMES:
+        add(("skill", "name"), f"{skill.name!r} is the name of one of the skill's own routines")
+    for path, text in ((("skill", "comment"), skill.comment), (("cable", "form"), cell.cable.form)):
+        try:
+            check_krl_text(text)
+        except ValueError as exc:
+            add(path, str(exc))
+
+    # I/O.
+    for key in (
+        "gripper_open_out",
+        "gripper_close_out",
+        "gripper_opened_in",
+        "gripper_closed_in",
+        "b1_in",
+        "b2_in",
+    ):
+        number = getattr(io, key)
+        if number is not None and number > IO_COUNT[profile]:
+            add(
+                ("io", key),
+                f"{number} is beyond the {IO_COUNT[profile]} "
+                f"{'outputs' if key.endswith('out') else 'inputs'} of profile {profile}",
+            )
+    if io.gripper_open_out == io.gripper_close_out:
+        add(("io", "gripper_close_out"), "is the same output as gripper_open_out")
+    inputs = {
+        "b1_in": io.b1_in,
+        "b2_in": io.b2_in,
+        "gripper_opened_in": io.gripper_opened_in,
+        "gripper_closed_in": io.gripper_closed_in,
+    }
+    seen: dict[int, str] = {}
+    for key, number in inputs.items():
+        if number is None:
+            continue
+        if number in seen:
+            add(("io", key), f"is the same input as {seen[number]} ($IN[{number}])")
+        seen.setdefault(number, key)
+
+    # Frames and directions.
+    base = robot.base
+    if abs(math.remainder(base.b, 360.0)) > 0.01 or abs(math.remainder(base.c, 360.0)) > 0.01:
+        add(
+            ("robot", "base"),
+            "b and c must be 0: the skill turns the gripper about "
+            "the base's Z axis, which must stand vertical",
+        )
+    directions_ok = True
+    for key in ("scan_direction", "feed_direction"):
+        v = getattr(skill, key)
+        if math.sqrt(sum(c * c for c in v)) < 1e-9:
+            add(("skill", key), "is the zero vector")
+            directions_ok = False
+        elif abs(_unit(v)[2]) > 1e-6:
+            add(("skill", key), "must be horizontal (z = 0 in the base frame)")
+            directions_ok = False
+    if directions_ok and abs(_dot(cell.eta, cell.xi)) > 1e-3:
+        angle = math.degrees(math.acos(max(-1.0, min(1.0, _dot(cell.eta, cell.xi)))))
+        add(
+            ("skill", "feed_direction"),
+            f"must be perpendicular to scan_direction, the two are {angle:.1f} deg apart",
+        )
+        directions_ok = False
+    if directions_ok:
+        start_rot = skill.start.frame.rotation
+        approach = rotate(start_rot, (0.0, 0.0, 1.0))
+        closing = rotate(start_rot, (0.0, 1.0, 0.0))
+        off = math.degrees(math.acos(max(-1.0, min(1.0, _dot(approach, cell.xi)))))
+        if off > 1.0:
+            add(
+                ("skill", "start"),
+                f"turns the TCP's Z axis {off:.1f} deg away from "
+                "feed_direction; at the start the jaws must point along the feed",
+            )
+        elif abs(_dot(closing, cell.eta)) < math.cos(math.radians(1.0)):
+            add(
+                ("skill", "start"),
+                "must close the jaws along scan_direction (the TCP's Y axis along it)",
+            )
+
+    # Velocities.
+    for key in ("v_scan", "v_feed", "v_move"):
+        v = getattr(skill, key)
+        if v > model.v_path_max:
+            add(
+                ("skill", key),
+                f"{v:g} m/s is more than the {model.name} moves on a "
+                f"path ({model.v_path_max:g} m/s)",
+            )
+
+    # The barriers and the skill's limits.
+    if b1.range_min >= b1.range_max:
+        add(
+            ("barriers", "b1", "range_min"),
+            f"{b1.range_min:g} mm is not below range_max {b1.range_max:g} mm",
+        )
+    elif cell.d_max > b1.range_max - b1.range_min + 1e-9:
+        add(
+            ("skill", "d_max"),
+            f"{cell.d_max:g} mm is more than B1's range {b1.range_min:g}..{b1.range_max:g} mm "
+            "covers: a rescan would leave a strip the barrier never sees",
+        )
+    elif cell.d_max > cell.safe_rescan_step + 1e-9:
+        add(
+            ("skill", "d_max"),
+            f"{cell.d_max:g} mm is too long a rescan step: the jaw tips reach "
+            f"{cell.jaw_reach:g} mm ahead of B1's lens, so the rescan would sweep them through "
+            f"a {cell.cable.diameter:g} mm cable that hung just beyond B1's range "
+            f"({b1.range_max:g} mm) in the scan before; at most {cell.safe_rescan_step:g} mm",
+        )
+    if skill.delta_s_max >= cell.gripper.aperture:
+        add(
+            ("skill", "delta_s_max"),
+            f"{skill.delta_s_max:g} mm must be smaller than the jaw aperture "
+            f"{cell.gripper.aperture:g} mm, or a too large object would be gripped",
+        )
+    reach_needed = b1.range_max + b1.offset.xi - b2.offset_xi + skill.delta_s_max
+    if skill.max_feed_length < reach_needed:
+        add(
+            ("skill", "max_feed_length"),
+            f"{skill.max_feed_length:g} mm is too short: B2 must be able to pass a "
+            f"cable at the far end of B1's range, {reach_needed:g} mm away",
+        )
+    if skill.guard_timer > TIMER_COUNT[profile]:
+        add(
+            ("skill", "guard_timer"),
+            f"$TIMER[{skill.guard_timer}] does not exist "
+            f"on profile {profile} ({TIMER_COUNT[profile]} timers)",
+        )
+
+    sim = cell.simulation
+    if sim.b1.threshold_off >= sim.b1.threshold_on:
+        add(
+            ("simulation", "b1", "threshold_off"),
+            f"{sim.b1.threshold_off:g} must be below "
+            f"threshold_on {sim.b1.threshold_on:g} (the hysteresis)",
+        )
+    if sim.b2.blocked_share_off >= sim.b2.blocked_share_on:
+        add(
+            ("simulation", "b2", "blocked_share_off"),
+            f"{sim.b2.blocked_share_off:g} must be "
+            f"below blocked_share_on {sim.b2.blocked_share_on:g} (the hysteresis)",
+        )
+    problems += _fault_problems(cell, directions_ok)
+
+    # Interrupts.
+    numbers: dict[int, str] = {}
+    for key, number in skill.interrupts.model_dump().items():
+        problem = interrupt_problem(number, profile)
+        if problem:
+            add(("skill", "interrupts", key), problem)
+        elif number in numbers:
+            add(("skill", "interrupts", key), f"{number} is used by {numbers[number]} too")
+        numbers.setdefault(number, key)
+    for barrier in ("b1", "b2"):
+        begin = getattr(skill.interrupts, f"{barrier}_begin")
+        end = getattr(skill.interrupts, f"{barrier}_end")
+        if begin > end:
+            add(
+                ("skill", "interrupts", f"{barrier}_end"),
+                f"{end} has a higher priority than {barrier}_begin ({begin}); the "
+                "begin handler must run first, so give it the smaller number",
+            )
+
+    # Where the cable hangs against where the skill looks for it.
+    if directions_ok:
+        problems += _scan_geometry_problems(cell)
+        problems += _reach_problems(cell)
+    return problems
+
+
+def _fault_problems(cell: Cell, directions_ok: bool) -> list[tuple[tuple[str, ...], str]]:
+    """A fault must be one: a cable too thick to grip, a velocity the skill must refuse, a
+    fixture beyond its tolerance."""
+    faults = cell.faults
+    problems: list[tuple[tuple[str, ...], str]] = []
+    for n, name in enumerate(faults.active):
+        if name in faults.active[:n]:
+            problems.append((("faults", "active"), f"lists {name} twice"))
+    if cell.thick_cable <= cell.gripper.aperture:
+        problems.append(
+            (
+                ("faults", "cable_too_thick", "diameter"),
+                (
+                    f"{cell.thick_cable:g} mm fits the jaws' {cell.gripper.aperture:g} mm "
+                    "aperture: that cable is not too thick to grip"
+                ),
+            )
+        )
+    v_path_max = MODELS[cell.robot.model].v_path_max
+    if 0 < faults.bad_velocity.v_scan <= v_path_max:
+        problems.append(
+            (
+                ("faults", "bad_velocity", "v_scan"),
+                (
+                    f"{faults.bad_velocity.v_scan:g} m/s is a good scan velocity "
+                    f"(0 < v <= {v_path_max:g} m/s): the call is not a bad one"
+                ),
+            )
+        )
+    shift = faults.fixture_displaced
+    if not directions_ok:
+        return problems
+    moved = [shift.eta * e + shift.xi * x for e, x in zip(cell.eta, cell.xi)]
+    moved[2] += shift.z
+    tolerance = cell.gallows.fixture_tolerance
+    if all(abs(m) <= t + 1e-9 for m, t in zip(moved, (tolerance.x, tolerance.y, tolerance.z))):
+        problems.append(
+            (
+                ("faults", "fixture_displaced"),
+                "lies within gallows.fixture_tolerance: the fixture is not displaced beyond it",
+            )
+        )
+    return problems
+
+
+def _scan_geometry_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    skill, b1, gallows = cell.skill, cell.barriers.b1, cell.gallows
+    start = skill.start
+    lens = tuple(
+        p + b1.offset.eta * e + b1.offset.xi * x
+        for p, e, x in zip((start.x, start.y, start.z), cell.eta, cell.xi)
+    )
+    fixture = (gallows.fixture.x, gallows.fixture.y, gallows.fixture.z)
+    rel = tuple(f - p for f, p in zip(fixture, lens))
+    along = _dot(rel, cell.eta)
+    ahead = _dot(rel, cell.xi)
+    problems: list[tuple[tuple[str, ...], str]] = []
+
+    def add(path: tuple[str, ...], message: str) -> None:
+        problems.append((path, message))
+
+    if not 0.0 < along < skill.max_scan_length:
+        add(
+            ("skill", "start"),
+            f"the scan from here along scan_direction does not pass the fixture: it lies "
+            f"{along:.0f} mm along the scan, which is {skill.max_scan_length:g} mm long",
+        )
+    farthest = b1.range_max + skill.rescans * cell.d_max
+    if not b1.range_min <= ahead <= farthest:
+        add(
+            ("skill", "start"),
+            f"the fixture is {ahead:.0f} mm ahead of B1 along feed_direction; B1 sees "
+            f"{b1.range_min:g}..{farthest:g} mm with {skill.rescans} rescans",
+        )
+    if not fixture[2] - cell.cable.length < start.z < fixture[2]:
+        add(
+            ("skill", "start", "z"),
+            f"{start.z:g} mm is not between the fixture ({fixture[2]:g} mm) and the "
+            f"cable's end ({fixture[2] - cell.cable.length:g} mm)",
+        )
+    return problems
+
+
+def _reach_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The start pose and the farthest points of the skill's motions must be reachable."""
+    skill = cell.skill
+    model = MODELS[cell.robot.model]
+    start = skill.start.frame
+    farthest_xi = skill.rescans * cell.d_max + skill.max_feed_length
+    corners = {
+        "the start pose": (0.0, 0.0),
+        "the end of the scan": (skill.max_scan_length, 0.0),
+        "the farthest feed": (skill.max_scan_length, farthest_xi),
+        "the feed at the scan's start": (0.0, farthest_xi),
+    }
+    for label, (s_eta, s_xi) in corners.items():
+        pose = Frame(
+            start.x + s_eta * cell.eta[0] + s_xi * cell.xi[0],
+            start.y + s_eta * cell.eta[1] + s_xi * cell.xi[1],
+            start.z,
+            start.a,
+            start.b,
+            start.c,
+        )
+        problem = reach_problem(
+            model, wrist_point(model, cell.robot.base.frame, cell.robot.tool.frame, pose)
+        )
+        if problem:
+            return [(("skill", "start"), f"{label} is outside the {model.name}'s reach: {problem}")]
+    return []
+
+
+def _pydantic_findings(exc: ValidationError, file: str, lines) -> list[Finding]:
+    findings = []
+    for error in exc.errors(include_url=False):
+        loc = tuple(
+            p for p in error["loc"] if not (isinstance(p, str) and p.startswith("function-"))
+        )
+        kind = error["type"]
+        if kind == "missing":
+            message = "is missing"
+        elif kind == "extra_forbidden":
+            message = "is not a key of this section"
+        elif kind in ("model_type", "model_attributes_type", "dict_type"):
+            message = "must be a section (a mapping of keys)"
+        else:
+            message = error["msg"]
+            message = message[0].lower() + message[1:] if message else message
+            given = error.get("input")
+            if not kind.startswith("quantity") and isinstance(given, (str, int, float, bool)):
+                message += f", got {given!r}"
+        line, col = line_of(lines, loc)
+        findings.append(Finding(file, line, col, message, ".".join(str(p) for p in loc)))
+    return findings
+
+
+def load_cell(path: str | Path) -> Cell:
+    """Read and validate a cell file; raise InputError with every finding."""
+    path = Path(path)
+    name = str(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise InputError([Finding(name, 1, 1, f"cannot be read: {exc.strerror}")]) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise InputError([Finding(name, line, 1, "is not UTF-8 text")]) from None
+    data, lines = load_yaml(text, name)
+    if not isinstance(data, dict):
+        raise InputError([Finding(name, 1, 1, "must be a mapping of sections (robot, io, ...)")])
+    try:
+        cell = Cell.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(_pydantic_findings(exc, name, lines)) from None
+    problems = consistency_problems(cell)
+    if problems:
+        raise InputError(
+            [
+                Finding(name, *line_of(lines, key), message, ".".join(key))
+                for key, message in problems
+            ]
+        )
+    return cell

@@ -1,0 +1,75 @@
+"""YAML read with the line of every key, so that a message can point into the cell file.
+
+PyYAML forgets positions once it has built Python objects; composing the node tree first keeps
+them. Duplicate keys, which PyYAML would silently resolve to the last one, are findings here.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import yaml
+
+from krlgen.model.diagnostics import Finding, InputError
+
+try:
+    Loader = yaml.CSafeLoader
+except AttributeError:  # PyYAML built without libyaml
+    Loader = yaml.SafeLoader
+
+Path = tuple[str | int, ...]
+
+
+def _walk(
+    node: yaml.Node,
+    path: Path,
+    lines: dict[Path, tuple[int, int]],
+    file: str,
+    findings: list[Finding],
+) -> None:
+    lines[path] = (node.start_mark.line + 1, node.start_mark.column + 1)
+    if isinstance(node, yaml.MappingNode):
+        seen: set[str] = set()
+        for key_node, value_node in node.value:
+            key = key_node.value if isinstance(key_node, yaml.ScalarNode) else None
+            where = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
+            dotted = ".".join(str(p) for p in (*path, key))
+            if key is None or key_node.tag != "tag:yaml.org,2002:str":
+                findings.append(Finding(file, *where, "keys must be plain names", dotted))
+                continue
+            if key in seen:
+                findings.append(Finding(file, *where, "is given twice", dotted))
+            seen.add(key)
+            _walk(value_node, (*path, key), lines, file, findings)
+            lines[(*path, key)] = where
+    elif isinstance(node, yaml.SequenceNode):
+        for index, item in enumerate(node.value):
+            _walk(item, (*path, index), lines, file, findings)
+
+
+def load_yaml(text: str, file: str) -> tuple[Any, dict[Path, tuple[int, int]]]:
+    """Parse `text`; return the data and a map from key path to (line, column)."""
+    try:
+        node = yaml.compose(text, Loader=Loader)
+        data = yaml.load(text, Loader=Loader)
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
+        problem = exc.problem or exc.context or "cannot be read"
+        raise InputError([Finding(file, line, col, f"not valid YAML: {problem}")]) from None
+    except yaml.YAMLError as exc:
+        raise InputError([Finding(file, 1, 1, f"not valid YAML: {exc}")]) from None
+    lines: dict[Path, tuple[int, int]] = {}
+    findings: list[Finding] = []
+    if node is not None:
+        _walk(node, (), lines, file, findings)
+    if findings:
+        raise InputError(findings)
+    return data, lines
+
+
+def line_of(lines: dict[Path, tuple[int, int]], path: Path) -> tuple[int, int]:
+    """The position of `path`, or of its nearest parent that the file has (for missing keys)."""
+    while path and path not in lines:
+        path = path[:-1]
+    return lines.get(path, (1, 1))

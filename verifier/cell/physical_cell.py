@@ -1,0 +1,538 @@
+"""The physical cell (`krlgen verify`): PyBullet's robot, gripper, gallows, cable and light
+barriers, co-simulated with the controller model.
+
+World frame: the robot foot ($WORLD = $ROBROOT), in metres; the cell file's mm and the
+controller's axes are converted here. Every physics step the controller's axes, interpolated
+between its 12 ms ticks, drive two multibodies: the KR 15 (verifier.cell.arm), built from the robot
+model, and the gripper (verifier.cell.gripper) on its position-controlled gantry, which puts the TCP
+where `tcp_pose` of the same axes puts it; the gripper's jaws follow the controller's outputs.
+The cable (verifier.cell.cable) hangs from the gallows' fixture, drawn within its tolerance together
+with its plastic bend by the seed; it is settled once and restored for each trial. A cell may be
+built without a cable (nothing to find). B1 and B2 (verifier.cell.barriers) are sampled every physics
+step and drive the controller's inputs at the times they switch.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+from typing import Self
+
+import numpy as np
+import pybullet as pb
+
+from krlgen.model.cell import Cell
+from krlgen.model.frames import Frame
+from krlgen.model.robot import MODELS
+from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
+from verifier.cell.barriers import (
+    OneWayOptics,
+    OneWaySwitching,
+    ReflexOptics,
+    ReflexSwitching,
+    SpotCoverage,
+    distance_factor,
+    reflex_bundle,
+)
+from verifier.cell.cable import CABLE_GROUP, SOLID_GROUP, Cable, CableModel, CableShape, settle
+from verifier.cell.gripper import Gripper, GripperBuild
+from verifier.cell.ideal_cell import IdealCell
+from verifier.controller.kinematics import flange_pose
+
+__all__ = ["ArmBuild", "CellSim", "GraspState", "GripperBuild", "Physics"]
+
+MM = 0.001
+
+
+@dataclass(frozen=True)
+class Physics:
+    """The solver settings sim-facts.md (section 3) measured as stable and fast enough."""
+
+    dt_s: float = 0.004
+    solver_iterations: int = 10
+    contact_erp: float = 0.02  # the default flings a pinched cable (pitfall 8)
+    friction_erp: float = 0.02
+
+
+@dataclass(frozen=True)
+class GraspState:
+    """What the verdict reads of the cell after a trial."""
+
+    held: bool  # both jaws press on the cable, which lies between them
+    in_prism: bool  # held, and centred in the jaws' V (not on a land or a jaw edge)
+    cable_xy_mm: tuple[float, float] | None  # the cable at the TCP's height, base frame
+    cable_in_jaws_mm: tuple[float, float] | None  # ... in the TCP frame: (closing y, approach z)
+    jaw_gap_mm: float  # between the jaws' faces
+    max_contact_force_n: float  # the largest normal force of one gripper part on the cable
+    jaw_touched_before_grip: bool  # a jaw (its edge or face) touched the cable while open
+    palm_touched: bool  # the cable reached the palm or the housing
+    jaw_touch_force_n: float = 0.0  # the largest normal force of a jaw's touch while open
+    arm_touched: bool = False  # the robot arm (not the gripper) struck the cable
+
+
+DEFAULT_CABLE = CableModel()
+DEFAULT_PHYSICS = Physics()
+DEFAULT_GRIPPER = GripperBuild()
+DEFAULT_REFLEX = ReflexOptics()
+DEFAULT_ONE_WAY = OneWayOptics()
+
+
+class CellSim:
+    """The physical cell of `cell`, its uncertainties drawn by `seed`: `attach(controller)` makes
+    it follow the controller's axes and outputs and drive the barriers' inputs.
+
+    `gui=True` opens PyBullet's window (paced to real time) where `$DISPLAY` is set, and stays in
+    DIRECT mode elsewhere (`self.gui` tells which). `with_cable=False` builds the cell without
+    a cable: the seed draws the same cell, the barriers see nothing, nothing can be held."""
+
+    def __init__(
+        self,
+        cell: Cell,
+        seed: int = 0,
+        *,
+        cable_model: CableModel = DEFAULT_CABLE,
+        physics: Physics = DEFAULT_PHYSICS,
+        gripper: GripperBuild = DEFAULT_GRIPPER,
+        reflex: ReflexOptics = DEFAULT_REFLEX,
+        one_way: OneWayOptics = DEFAULT_ONE_WAY,
+        start_axes: tuple[float, ...] | None = None,
+        arm: ArmBuild = DEFAULT_ARM,
+        gui: bool = False,
+        with_cable: bool = True,
+    ):
+        from verifier.controller.kinematics import start_axes as cell_start_axes
+
+        self.cell = cell
+        self.seed = seed
+        self.physics = physics
+        self.reflex = reflex
+        self.one_way = one_way
+        self.model = MODELS[cell.robot.model]
+        self._base = _matrix(cell.robot.base.frame)
+        self._tool = _matrix(cell.robot.tool.frame)
+        self.start_axes = tuple(start_axes or cell_start_axes(cell))
+        self._r0 = self.tcp_world(self.start_axes)[:3, :3]
+        rng = np.random.default_rng(seed)
+        fixture, tol = cell.gallows.fixture, cell.gallows.fixture_tolerance
+        drawn = np.array([fixture.x, fixture.y, fixture.z]) + rng.uniform(-1, 1, 3) * [
+            tol.x,
+            tol.y,
+            tol.z,
+        ]
+        c = cell.cable
+        self.bend_deg = max(0.0, c.rest_bend + float(rng.uniform(-1, 1)) * c.bend_uncertainty)
+        self.bend_heading_deg = float(rng.uniform(0.0, 360.0))
+        self.fixture_mm = tuple(float(v) for v in drawn)  # base frame
+        fixture_world = (self._base @ np.append(drawn, 1.0))[:3] * MM
+
+        # PyBullet's window only where there is a display to show it on.
+        self.gui = gui and bool(os.environ.get("DISPLAY"))
+        self.client = pb.connect(pb.GUI if self.gui else pb.DIRECT)
+        if self.client < 0:
+            raise RuntimeError("PyBullet could not connect (a GUI may be open already)")
+        cid = self.client
+        if self.gui:
+            pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=cid)
+            pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
+            pb.resetDebugVisualizerCamera(
+                1.6, 60.0, -20.0, list(fixture_world - [0, 0, 0.3]), physicsClientId=cid
+            )
+        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
+        pb.setPhysicsEngineParameter(
+            fixedTimeStep=physics.dt_s,
+            numSolverIterations=physics.solver_iterations,
+            contactERP=physics.contact_erp,
+            frictionERP=physics.friction_erp,
+            physicsClientId=cid,
+        )
+        self.arm = Arm(cid, self.model, arm)
+        self.arm.place(self.start_axes)
+        self.gripper = Gripper(cid, cell, gripper, self._r0)
+        self._start_joints = self._joints(self.start_axes)
+        self.gripper.place(self._start_joints)
+        self.gripper.command(closing=False)
+        heading = math.radians(self.bend_heading_deg) + math.radians(cell.robot.base.frame.a)
+        self.cable: Cable | None = None
+        if with_cable:
+            self.cable = Cable(
+                cid,
+                CableShape(tuple(fixture_world), math.radians(self.bend_deg), heading),
+                c.length * MM,
+                c.diameter * MM,
+                c.mass_per_length,
+                c.bending_stiffness,
+                cable_model,
+            )
+        beam = pb.createCollisionShape(
+            pb.GEOM_BOX, halfExtents=[0.05, 0.2, 0.02], physicsClientId=cid
+        )
+        self.gallows = pb.createMultiBody(
+            0, beam, basePosition=list(fixture_world + [0, 0, 0.035]), physicsClientId=cid
+        )
+        pb.setCollisionFilterGroupMask(
+            self.gallows, -1, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP, physicsClientId=cid
+        )
+        if self.cable is not None:
+            settle(cid, self.cable, physics.dt_s)
+        self._settled = pb.saveState(physicsClientId=cid)
+        if self.gui:
+            pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1, physicsClientId=cid)
+
+        geometry = IdealCell(cell)  # B1's lens and line of sight in the TCP frame, as there
+        self._lens = np.array(geometry.lens_tool) * MM
+        self._sight = np.array(geometry.sight_tool)
+        b1 = cell.barriers.b1
+        up = self._r0.T @ np.array([0.0, 0.0, 1.0])
+        self._bundle = reflex_bundle(reflex.spot_radius_mm, self._sight, up) * MM
+        side = np.cross(self._sight, up)
+        self._side = side / np.linalg.norm(side)  # across the line of sight, horizontal
+        self._coverage = SpotCoverage(reflex.spot_radius_mm, c.diameter)
+        self._cable_radius_m = c.diameter / 2 * MM
+        # This cable's surface: the nominal reflectivity, varied from cable to cable.
+        spread = reflex.reflectivity_spread * float(
+            np.random.default_rng([seed, 2]).standard_normal()
+        )
+        self.reflectivity = reflex.reflectivity[c.surface] * max(0.2, 1.0 + spread)
+        self._range = (b1.range_min, b1.range_max)
+        n = one_way.rays
+        spread = np.linspace(-0.5, 0.5, n) * one_way.beam_diameter_mm if n > 1 else np.zeros(1)
+        reach = self.gripper.aperture_m / 2 + 0.001
+        z = cell.barriers.b2.offset_xi * MM
+        self._beam_from = np.array([[0.0, reach, z + dz * MM] for dz in spread])
+        self._beam_to = np.array([[0.0, -reach, z + dz * MM] for dz in spread])
+        # Every ray's ends in the TCP frame, B1's 7 first: one product per step places them all.
+        lens = self._lens + self._bundle
+        self._rays_from = np.vstack([lens, self._beam_from])
+        self._rays_to = np.vstack([lens + self._sight * (self._range[1] * MM), self._beam_to])
+        self.reset()
+
+    # --- geometry ----------------------------------------------------------------------------
+
+    def tcp_world(self, axes) -> np.ndarray:
+        """The TCP in the world at `axes`, 4x4, mm."""
+        return flange_pose(self.model, axes) @ self._tool
+
+    def _joints(self, axes) -> np.ndarray:
+        """The gantry's joints that put the gripper's TCP where `axes` put the robot's."""
+        pose = self.tcp_world(axes)
+        rel = pose[:3, :3] @ self._r0.T  # = Rz(a) Ry(b) Rx(c), small turns away from the start
+        b = math.asin(max(-1.0, min(1.0, -rel[2, 0])))
+        a = math.atan2(rel[1, 0], rel[0, 0])
+        c = math.atan2(rel[2, 1], rel[2, 2])
+        return np.array([*(pose[:3, 3] * MM), a, b, c])
+
+    # --- trials ------------------------------------------------------------------------------
+
+    def reset(self, axes: tuple[float, ...] | None = None, time_s: float = 0.0) -> None:
+        """Back to the settled cell, the gripper open at `axes` (default: the start pose)."""
+        pb.restoreState(self._settled, physicsClientId=self.client)
+        joints = self._start_joints if axes is None else self._joints(axes)
+        self.gripper.place(joints)
+        self.gripper.command(closing=False)
+        self.arm.place(self.start_axes if axes is None else axes)
+        self.time_s = time_s
+        self._axes = None if axes is None else tuple(axes)
+        self._joints_now = joints
+        rng = np.random.default_rng([self.seed, 1])
+        self.b1 = ReflexSwitching(self.reflex, self.cell.barriers.b1.response_time, rng)
+        self.b2 = OneWaySwitching(self.one_way, self.cell.barriers.b2.response_time)
+        self.switches: list[tuple[str, float, bool]] = []  # (barrier, time_s, detects)
+        # Per physics step: time, B1's light, B1's output, B2's covered share, B2's output.
+        self.trace: list[tuple[float, float, bool, float, bool]] = []
+        self.max_contact_force_n = 0.0
+        self.jaw_touched_before_grip = False
+        self.jaw_touch_force_n = 0.0
+        self.palm_touched = False
+        self.arm_touched = False
+        self._wall_start = time.perf_counter()
+        self._sim_start = time_s
+
+    # Broken devices (verifier.trial.faults): each sees the valves' commands, the barriers'
+    # switchings and the reed switches before they take effect, and may change them
+    # (`valves`, `switchings`, `feedback`).
+    device_faults: tuple = ()
+
+    def attach(self, controller) -> None:
+        """Start a trial on `controller`: the cell restored, the gripper at the controller's axes,
+        and a tick hook that steps the physics up to each tick and drives the barriers' inputs
+        (and the gripper's feedback inputs, where the cell has them)."""
+        self.reset(tuple(controller.main_run.axes), controller.time_s)
+        io = self.cell.io
+        for index, active in ((io.b1_in, io.b1_active), (io.b2_in, io.b2_active)):
+            idle = active == "low"
+            if controller.physical_input(index) != idle:
+                controller.set_input(index, idle)
+        self._drive_feedback(controller)
+        controller.tick_hooks.append(self)
+
+    def __call__(self, controller) -> None:
+        io = self.cell.io
+        opening = controller.outputs[io.gripper_open_out]
+        closing = controller.outputs[io.gripper_close_out]
+        for fault in self.device_faults:
+            opening, closing = fault.valves(opening, closing)
+        self.command_gripper(opening, closing)
+        switches = self.follow(controller.time_s, controller.main_run.axes)
+        for fault in self.device_faults:
+            switches = fault.switchings(switches)
+        for barrier, time_s, detects in switches:
+            index, active = (
+                (io.b1_in, io.b1_active) if barrier == "B1" else (io.b2_in, io.b2_active)
+            )
+            controller.set_input(index, detects if active == "high" else not detects, time_s)
+        self._drive_feedback(controller)
+
+    def _drive_feedback(self, controller) -> None:
+        """The gripper's reed switches onto io.gripper_opened_in and _closed_in, once per tick
+        (the program reads them only after waiting the closing time)."""
+        io = self.cell.io
+        opened, closed = self.gripper.feedback()
+        for fault in self.device_faults:
+            opened, closed = fault.feedback(opened, closed)
+        for index, value in ((io.gripper_opened_in, opened), (io.gripper_closed_in, closed)):
+            if index is not None and controller.physical_input(index) != value:
+                controller.set_input(index, value)
+
+    def command_gripper(self, opening: bool, closing: bool) -> None:
+        """The two valves: one of them on moves the jaws; both or none keep them where they go."""
+        if opening != closing and closing != self.gripper.closing:
+            self.gripper.command(closing)
+
+    def follow(self, time_s: float, axes) -> list[tuple[str, float, bool]]:
+        """Step the physics up to `time_s`, the robot moving evenly from its last axes to `axes`;
+        the barriers' switchings in that time, (barrier, time_s, detects)."""
+        axes = tuple(float(a) for a in axes)
+        if self._axes is None:
+            self._axes = axes
+            self._joints_now = self._joints(axes)
+            self.gripper.place(self._joints_now)
+            self.arm.place(axes)
+        dt = self.physics.dt_s
+        steps = round((time_s - self.time_s) / dt)
+        if steps <= 0:
+            self._axes = axes
+            return []
+        if abs(steps * dt - (time_s - self.time_s)) > 1e-6:
+            raise ValueError(f"the physics step {dt} s does not divide the time to {time_s} s")
+        start = np.array(self._axes)
+        goal = np.array(axes)
+        t0 = self.time_s
+        found = len(self.switches)
+        axis_speed = (goal - start) / (steps * dt)
+        for k in range(1, steps + 1):
+            now = start + (goal - start) * (k / steps)
+            joints = self._joints(now)
+            velocity = (joints - self._joints_now) / dt
+            self._joints_now = joints
+            self.gripper.drive(joints, velocity)
+            self.arm.drive(now, axis_speed)
+            if self.cable is not None:
+                self.cable.apply_bending()
+            pb.stepSimulation(physicsClientId=self.client)
+            self.time_s = t0 + k * dt
+            self._sense()
+            self._watch_contacts()
+        self._axes = axes
+        if self.gui:  # watchable: no faster than real time
+            ahead = (self.time_s - self._sim_start) - (time.perf_counter() - self._wall_start)
+            if ahead > 0:
+                time.sleep(ahead)
+        return self.switches[found:]
+
+    # --- sensors and readings ----------------------------------------------------------------
+
+    def _sense(self) -> None:
+        r, p = self.gripper.tcp()
+        hits = pb.rayTestBatch(
+            (self._rays_from @ r.T + p).tolist(),
+            (self._rays_to @ r.T + p).tolist(),
+            collisionFilterMask=CABLE_GROUP,
+            physicsClientId=self.client,
+        )
+        body = self.cable.body if self.cable is not None else None  # no cable: no hits
+        light = self._reflex_light([hit for hit in hits[:7] if hit[0] == body], r, p)
+        beam = hits[7:]
+        covered = sum(1 for hit in beam if hit[0] == body) / len(beam)
+        dt = self.physics.dt_s
+        for name, switch in (
+            ("B1", self.b1.sample(self.time_s, dt, light)),
+            ("B2", self.b2.sample(self.time_s, covered)),
+        ):
+            if switch is not None:
+                self.switches.append((name, switch.time_s, switch.value))
+        self.trace.append((self.time_s, light, self.b1.on, covered, self.b2.on))
+
+    def _reflex_light(self, hits: list, r: np.ndarray, p: np.ndarray) -> float:
+        """B1's returned light from the rays that hit the cable: the cable's axis lies one radius
+        behind each hit point along its surface normal, which places it in the spot; the light is
+        then the spot's Lambertian coverage at that offset (SpotCoverage) x reflectivity x the
+        distance factor."""
+        if not hits:
+            return 0.0
+        lens = r @ self._lens + p
+        sight = r @ self._sight
+        side = r @ self._side
+        offsets, depths = [], []
+        for hit in hits:
+            point, normal = np.array(hit[3]), np.array(hit[4])
+            axis = point - self._cable_radius_m * normal
+            offsets.append(float(np.dot(axis - lens, side)))
+            depths.append(float(np.dot(point - lens, sight)))
+        offset_mm = sum(offsets) / len(offsets) / MM
+        d_mm = min(depths) / MM
+        factor = distance_factor(d_mm, *self._range, self.reflex)
+        return self.reflectivity * factor * self._coverage(offset_mm)
+
+    def _watch_contacts(self) -> None:
+        if self.cable is None:
+            return
+        if not self.arm_touched and _touching(
+            pb.getContactPoints(
+                bodyA=self.cable.body, bodyB=self.arm.body, physicsClientId=self.client
+            )
+        ):
+            self.arm_touched = True
+        contacts = pb.getContactPoints(
+            bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
+        )
+        touching = _touching(contacts)
+        if not touching:
+            return
+        force: dict[int, float] = {}
+        for contact in touching:
+            force[contact[4]] = force.get(contact[4], 0.0) + contact[9]
+        self.max_contact_force_n = max(self.max_contact_force_n, max(force.values()))
+        jaws = [force[link] for link in Gripper.JAWS if link in force]
+        if jaws and not self.gripper.closing:
+            self.jaw_touched_before_grip = True
+            self.jaw_touch_force_n = max(self.jaw_touch_force_n, *jaws)
+        if Gripper.TCP in force:
+            self.palm_touched = True
+
+    def cable_at(self, z_mm: float) -> tuple[float, float] | None:
+        """Where the cable's axis crosses the height `z_mm` of the base frame: (x, y) in mm; None
+        when it does not reach that height or the cell has no cable."""
+        if self.cable is None:
+            return None
+        inverse = np.linalg.inv(self._base)
+        # The base frame stands vertical (cell validation), so its heights are world heights.
+        z_world = (self._base @ np.array([0.0, 0.0, z_mm, 1.0]))[2] * MM
+        xy = self.cable.point_at_height(z_world)
+        if xy is None:
+            return None
+        local = inverse @ np.array([xy[0] / MM, xy[1] / MM, z_world / MM, 1.0])
+        return float(local[0]), float(local[1])
+
+    def grasp(self) -> GraspState:
+        """The cable against the gripper once the jaws have come to rest: held, lying in the
+        prism, where it is."""
+        self._settle_jaws()
+        press = self._jaw_press()
+        r, p = self.gripper.tcp()
+        xy = self.cable.point_at_height(p[2]) if self.cable is not None else None
+        in_jaws = None
+        if xy is not None:
+            local = r.T @ (np.array([xy[0], xy[1], p[2]]) - p) / MM
+            in_jaws = (float(local[1]), float(local[2]))
+        gap_mm = self.gripper.gap_m() / MM
+        build = self.gripper.build
+        depth = self.cell.gripper.jaw_depth
+        # Between the jaws: within their faces, or within the V cut into each (a cable clamped
+        # in the grooves has its axis up to the groove's depth behind a face).
+        groove = build.v_depth_mm if self.gripper.shape == "prism" else 0.0
+        between = (
+            in_jaws is not None
+            and abs(in_jaws[0]) < gap_mm / 2 + groove
+            and abs(in_jaws[1]) < depth / 2
+        )
+        held = between and all(f >= build.hold_force_n for f in press.values())
+        centred = in_jaws is not None and abs(in_jaws[1]) <= build.prism_tolerance_mm
+        if self.gripper.shape == "flat":
+            centred = (
+                in_jaws is not None and abs(in_jaws[1]) <= depth / 2 - self.cell.cable.diameter / 2
+            )
+        base_xy = None
+        if xy is not None:
+            inverse = np.linalg.inv(self._base)
+            local = inverse @ np.array([xy[0] / MM, xy[1] / MM, p[2] / MM, 1.0])
+            base_xy = (float(local[0]), float(local[1]))
+        return GraspState(
+            held=held,
+            in_prism=held and centred,
+            cable_xy_mm=base_xy,
+            cable_in_jaws_mm=in_jaws,
+            jaw_gap_mm=gap_mm,
+            max_contact_force_n=self.max_contact_force_n,
+            jaw_touched_before_grip=self.jaw_touched_before_grip,
+            jaw_touch_force_n=self.jaw_touch_force_n,
+            palm_touched=self.palm_touched,
+            arm_touched=self.arm_touched,
+        )
+
+    # The contact forces of a clamped capsule flicker from one step to the next (0 N in one,
+    # 4 N in the next), so one reading cannot say whether a jaw presses: the jaws' normal force
+    # is the mean over this many physics steps, the gripper and the robot holding still.
+    PRESS_WINDOW_STEPS = 10
+
+    def _step_holding(self) -> None:
+        """One physics step after the program has ended: the robot and the jaws keep their
+        commands, the cable its bending springs."""
+        self.cable.apply_bending()
+        pb.stepSimulation(physicsClientId=self.client)
+
+    def _settle_jaws(self, longest_s: float = 0.5) -> None:
+        """Step on, the robot holding still, until the jaws stop moving: a cable wedged across
+        them is still being pressed into the V when the program ends, as an operator watching
+        the cell would see; the verdict looks at the grasp once it is done."""
+        if self.cable is None:
+            return
+        still = 0
+        gap = self.gripper.gap_m()
+        for _ in range(round(longest_s / self.physics.dt_s)):
+            self._step_holding()
+            now = self.gripper.gap_m()
+            still = still + 1 if abs(now - gap) < 1e-5 else 0  # 2.5 mm/s: at rest
+            gap = now
+            if still >= 5:
+                return
+
+    def _jaw_press(self) -> dict[int, float]:
+        """The mean normal force (N) of each jaw on the cable over PRESS_WINDOW_STEPS steps."""
+        press = {link: 0.0 for link in Gripper.JAWS}
+        if self.cable is None:
+            return press
+        n = self.PRESS_WINDOW_STEPS
+        for _ in range(n):
+            self._step_holding()
+            for contact in pb.getContactPoints(
+                bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
+            ):
+                if contact[4] in press:
+                    press[contact[4]] += contact[9] / n
+        return press
+
+    def close(self) -> None:
+        """Disconnect the PyBullet client."""
+        if self.client is not None and pb.isConnected(self.client):
+            pb.disconnect(self.client)
+        self.client = None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _touching(contacts) -> list:
+    """The contact points that touch: PyBullet also reports pairs within its collision margin."""
+    return [c for c in contacts if c[8] <= 0.0 or c[9] > 0.0]
+
+
+def _matrix(frame: Frame) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = np.array(frame.rotation)
+    m[:3, 3] = frame.position
+    return m

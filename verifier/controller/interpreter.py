@@ -1,0 +1,758 @@
+"""The KRL interpreter: the advance run, executing statements ahead of the robot.
+
+Each routine activation is a `Frame`; statements run as Python generators that `yield` a `Wait`
+whenever the controller must let simulated time pass (a full motion queue, an advance-run stop,
+WAIT FOR, WAIT SEC, BRAKE until standstill). Control flow that leaves a block (EXIT, GOTO,
+RETURN, RESUME) travels as exceptions through those generators. The controller
+(`verifier.controller.krc`) owns time, I/O and the main run and drives the generators tick by tick.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Generator
+from dataclasses import dataclass, field
+
+from verifier.controller.storage import CellRef, ItemRef, ModuleData, Ref, element, member, store
+from verifier.controller.values import (
+    UNSET,
+    EnumValue,
+    KrlRuntimeError,
+    KrlType,
+    frame_of,
+    frame_value,
+    string_of,
+    type_name_of,
+    wrap_int,
+)
+from verifier.krl import ast
+
+Exec = Generator["Wait", None, None]
+
+
+@dataclass
+class Wait:
+    """Why the advance run cannot go on now; `ready()` says when it can."""
+
+    reason: str
+    ready: Callable[[], bool]
+
+
+@dataclass(eq=False)
+class Frame:
+    """One activation of a routine: its locals, its module and its depth in the call chain."""
+
+    routine: ast.Routine
+    module: ModuleData
+    cells: dict = field(default_factory=dict)
+    depth: int = 0
+    alive: bool = True
+    is_handler: bool = False
+
+
+class LoopExit(Exception):
+    pass
+
+
+class GotoSignal(Exception):
+    def __init__(self, label: str, file: str = "", line: int = 0):
+        self.label = label
+        self.file = file
+        self.line = line
+
+
+class ReturnSignal(Exception):
+    def __init__(self, value=None):
+        self.value = value
+
+
+class ResumeUnwind(Exception):
+    """Thrown into the interrupted program: unwind down to the frame that declared the interrupt."""
+
+    def __init__(self, frame: Frame):
+        self.frame = frame
+
+
+BUILTIN_FUNCTIONS: dict[str, Callable] = {
+    "ABS": abs,
+    "SQRT": lambda x: _math(math.sqrt, x, "SQRT of a negative number"),
+    "SIN": lambda x: math.sin(math.radians(x)),
+    "COS": lambda x: math.cos(math.radians(x)),
+    "TAN": lambda x: math.tan(math.radians(x)),
+    "ACOS": lambda x: math.degrees(_math(math.acos, x, "ACOS outside -1..1")),
+    # ATAN2(Y, X) like C; the reference is unsure of KUKA's order (README, model assumptions).
+    "ATAN2": lambda y, x: math.degrees(math.atan2(y, x)),
+}
+
+
+def _math(f, x, message: str):
+    try:
+        return f(x)
+    except ValueError:
+        raise KrlRuntimeError(message) from None
+
+
+ARITHMETIC = {"+", "-", "*", "/"}
+RELATIONAL = {"==", "<>", "<", "<=", ">", ">="}
+
+
+class Interpreter:
+    """Evaluates expressions and executes statements; the controller provides the machine."""
+
+    def __init__(self, program, machine):
+        self.program = program
+        self.types = program.types
+        self.machine = machine  # verifier.controller.krc.Controller
+        self.continue_next = False
+        self.statements_run = 0
+        self._stops: dict[int, bool] = {}
+
+    # ------------------------------------------------------------------ names
+
+    def lookup(self, name: str, frame: Frame) -> Ref:
+        key = name.upper()
+        cell = frame.cells.get(key)
+        if cell is not None:
+            return cell if isinstance(cell, Ref) else CellRef(cell, self.types)
+        module = frame.module
+        cell = module.cells.get(key)
+        if cell is not None:
+            return CellRef(cell, self.types)
+        signal = module.signals.get(key) or self.program.global_signals.get(key)
+        if signal is not None:
+            return self.machine.signal_ref(signal)
+        imported = module.imports.get(key)
+        if imported is not None:
+            source = self.program.modules.get(imported.module)
+            if source is None or imported.variable not in source.cells:
+                raise KrlRuntimeError(
+                    f"IMPORT {key}: /R1/{imported.module}..{imported.variable} does not exist"
+                )
+            return CellRef(source.cells[imported.variable], self.types)
+        cell = self.program.globals.get(key)
+        if cell is not None:
+            return CellRef(cell, self.types)
+        ref = self.machine.system_ref(key)
+        if ref is not None:
+            return ref
+        raise KrlRuntimeError(f"{name} is not declared")
+
+    def ref(self, expr: ast.Expr, frame: Frame) -> Ref:
+        """The storage an lvalue expression names."""
+        if isinstance(expr, ast.Name):
+            return self.lookup(expr.name, frame)
+        if isinstance(expr, ast.Index):
+            base = self.ref(expr.value, frame)
+            if all(i is None for i in expr.indices):
+                return base  # NAME[]: the whole array
+            if isinstance(base, SystemArray):
+                return base.at(self.eval(expr.indices[0], frame))
+            indices = [self.int_value(i, frame) for i in expr.indices]
+            return element(base, indices, self.types, _text(expr.value))
+        if isinstance(expr, ast.Member):
+            base = self.ref(expr.value, frame)
+            return member(base, expr.member.upper(), self.types, _text(expr.value))
+        raise KrlRuntimeError("this expression cannot be assigned to")
+
+    def int_value(self, expr: ast.Expr | None, frame: Frame) -> int:
+        value = self.eval(expr, frame)
+        if not isinstance(value, int) or isinstance(value, bool):
+            raise KrlRuntimeError(f"an index must be INT, not {type_name_of(value)}")
+        return value
+
+    # ------------------------------------------------------------------ expressions
+
+    def eval(self, expr: ast.Expr, frame: Frame):
+        kind = type(expr)
+        if kind is ast.IntLiteral or kind is ast.RealLiteral or kind is ast.BoolLiteral:
+            return expr.value
+        if kind is ast.Name or kind is ast.Index or kind is ast.Member:
+            value = self.ref(expr, frame).get()
+            return value
+        if kind is ast.BinaryOp:
+            return self.binary(expr, frame)
+        if kind is ast.UnaryOp:
+            return self.unary(expr, frame)
+        if kind is ast.StringLiteral:
+            return expr.value
+        if kind is ast.EnumLiteral:
+            return EnumValue(expr.name.upper())
+        if kind is ast.Aggregate:
+            value = {item.name.upper(): self.eval(item.value, frame) for item in expr.items}
+            value["__partial__"] = True
+            return value
+        if kind is ast.Call:
+            return self.call_function(expr, frame)
+        raise KrlRuntimeError(f"{kind.__name__} is not an expression krlgen can evaluate")
+
+    def unary(self, expr: ast.UnaryOp, frame: Frame):
+        value = self.eval(expr.operand, frame)
+        op = expr.op.upper()
+        if op == "NOT":
+            if not isinstance(value, bool):
+                raise KrlRuntimeError(f"NOT needs a BOOL, not {type_name_of(value)}")
+            return not value
+        if op == "B_NOT":
+            return wrap_int(~value)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise KrlRuntimeError(f"'{op}' needs a number, not {type_name_of(value)}")
+        return -value if op == "-" else value
+
+    def binary(self, expr: ast.BinaryOp, frame: Frame):
+        op = expr.op.upper()
+        left = self.eval(expr.left, frame)
+        right = self.eval(expr.right, frame)
+        if op in ARITHMETIC:
+            if not (_number(left) and _number(right)):
+                raise KrlRuntimeError(
+                    f"'{op}' needs numbers, not {type_name_of(left)} and {type_name_of(right)}"
+                )
+            if op == "+":
+                return left + right
+            if op == "-":
+                return left - right
+            if op == "*":
+                return left * right
+            if right == 0:
+                raise KrlRuntimeError("Division by 0", 1441)
+            if isinstance(left, int) and isinstance(right, int):
+                quotient = abs(left) // abs(right)
+                return quotient if (left >= 0) == (right >= 0) else -quotient
+            return left / right
+        if op in RELATIONAL:
+            return _compare(op, left, right)
+        if op in ("AND", "OR", "EXOR"):
+            if not (isinstance(left, bool) and isinstance(right, bool)):
+                raise KrlRuntimeError(
+                    f"{op} needs BOOL operands, not {type_name_of(left)} and "
+                    f"{type_name_of(right)} (comparisons bind weaker than {op})"
+                )
+            return (
+                (left and right)
+                if op == "AND"
+                else (left or right)
+                if op == "OR"
+                else left != right
+            )
+        if op in ("B_AND", "B_OR", "B_EXOR"):
+            if not (isinstance(left, int) and isinstance(right, int)):
+                raise KrlRuntimeError(f"{op} needs INT operands")
+            return left & right if op == "B_AND" else left | right if op == "B_OR" else left ^ right
+        if op == ":":
+            return self.geometric(left, right)
+        raise KrlRuntimeError(f"operator {op} is not modelled")
+
+    def geometric(self, left, right):
+        """`left:right`: frames chained; the result keeps the right operand's other components."""
+        if not (isinstance(left, dict) and isinstance(right, dict)):
+            raise KrlRuntimeError("':' needs two frames or positions")
+        right = {k: v for k, v in right.items() if k != "__partial__"}
+        return frame_value(frame_of(left) * frame_of(right), right)
+
+    def call_function(self, call: ast.Call, frame: Frame):
+        name = call.name.upper()
+        routine = self.routine(name, frame)
+        if routine is None:
+            builtin = BUILTIN_FUNCTIONS.get(name)
+            if builtin is None:
+                raise KrlRuntimeError(f"function {call.name} is not known")
+            return builtin(*[self.eval(a, frame) for a in call.args])
+        if routine[0].return_type is None:
+            raise KrlRuntimeError(f"{call.name} is a subprogram (DEF), not a function")
+        gen = self.call(routine, call, frame)
+        try:
+            wait = gen.send(None)
+        except ReturnSignal as value:
+            return value.value
+        if wait.ready():
+            try:
+                while True:
+                    wait = gen.send(None)
+                    if not wait.ready():
+                        break
+            except ReturnSignal as value:
+                return value.value
+        gen.close()
+        raise KrlRuntimeError(
+            f"function {call.name} has to wait ({wait.reason}) inside an "
+            "expression, which krlgen's interpreter does not model"
+        )
+
+    # ------------------------------------------------------------------ calls
+
+    def routine(self, name: str, frame: Frame) -> tuple[ast.Routine, ModuleData] | None:
+        """The routine `name` as seen from `frame`: local first, then another module's main."""
+        key = name.upper()
+        routine = frame.module.routines.get(key)
+        if routine is not None:
+            return routine, frame.module
+        module = self.program.modules.get(key)
+        if module is not None and module.routines.get(key) is not None:
+            return module.routines[key], module
+        for module in self.program.modules.values():
+            routine = module.routines.get(key)
+            if routine is not None and routine.is_global:
+                return routine, module
+        return None
+
+    def call(
+        self,
+        target: tuple[ast.Routine, ModuleData],
+        call: ast.Call,
+        caller: Frame,
+        is_handler: bool = False,
+    ) -> Exec:
+        """Run a routine to its end (for a function the value arrives as a ReturnSignal)."""
+        routine, module = target
+        if len(call.args) > len(routine.params):
+            raise KrlRuntimeError(
+                f"{routine.name} takes {len(routine.params)} parameters, {len(call.args)} given"
+            )
+        if caller.depth >= self.machine.max_call_depth:
+            raise KrlRuntimeError(
+                f"call stack too deep (more than {self.machine.max_call_depth} "
+                "levels): endless recursion?"
+            )
+        frame = Frame(routine, module, depth=caller.depth + 1, is_handler=is_handler)
+        declared = _declared_types(routine, self)
+        for param, arg in zip(routine.params, call.args):
+            key = param.name.upper()
+            t = declared.get(key)
+            if t is None:
+                raise KrlRuntimeError(f"the parameter {param.name} of {routine.name} has no type")
+            mode = (param.mode or "OUT").upper()
+            if arg is None:
+                frame.cells[key] = _cell(key, t, self)
+            elif mode == "OUT" and isinstance(arg, (ast.Name, ast.Index, ast.Member)):
+                frame.cells[key] = _Alias(self.ref(arg, caller), t)
+            else:
+                cell = _cell(key, t, self)
+                cell.value = store(cell.value, self.eval(arg, caller), t, self.types, param.name)
+                frame.cells[key] = cell
+        for key, t in declared.items():
+            if key not in frame.cells:
+                frame.cells[key] = _cell(key, t, self)
+        self.machine.enter(frame)
+        try:
+            yield from self.block(routine.body, frame)
+        except GotoSignal as goto:
+            raise KrlRuntimeError(
+                f"GOTO {goto.label}: no such label in {routine.name} around "
+                "the GOTO (a GOTO may not jump into a block)"
+            ).at(goto.file, goto.line) from None
+        except LoopExit:
+            raise KrlRuntimeError("EXIT outside a loop") from None
+        except ReturnSignal as signal:
+            if routine.return_type is not None:
+                value = signal.value
+                t = KrlType(routine.return_type.upper())
+                raise ReturnSignal(
+                    store(UNSET, value, t, self.types, f"{routine.name} result")
+                ) from None
+        finally:
+            self.machine.leave(frame)
+        if routine.return_type is not None:
+            raise KrlRuntimeError(f"function {routine.name} ended without RETURN")
+
+    # ------------------------------------------------------------------ statements
+
+    def block(self, body: tuple[ast.Statement, ...], frame: Frame) -> Exec:
+        """Run statements in order; a GOTO to a label of this block continues there."""
+        i = 0
+        while i < len(body):
+            try:
+                yield from self.statement(body[i], frame)
+                i += 1
+            except GotoSignal as goto:
+                target = _label_index(body, goto.label)
+                if target is None:
+                    raise
+                i = target + 1
+
+    def statement(self, stmt: ast.Statement, frame: Frame) -> Exec:
+        self.statements_run += 1
+        if self.statements_run > self.machine.statement_budget:
+            raise KrlRuntimeError(
+                f"{self.machine.statement_budget} statements without simulated time passing: an "
+                "endless loop without motion or wait?"
+            ).at(frame.module.file, stmt.line)
+        self.machine.trace(frame, stmt)
+        suppressed = self.continue_next
+        self.continue_next = False
+        try:
+            if not suppressed and self.stops_advance(stmt, frame):
+                yield self.machine.advance_stop(frame)
+            handler = _HANDLERS.get(type(stmt))
+            if handler is None:
+                raise KrlRuntimeError(
+                    f"{type(stmt).__name__} is not modelled by krlgen's interpreter"
+                )
+            result = handler(self, stmt, frame)
+            if result is not None:
+                yield from result
+        except KrlRuntimeError as exc:
+            raise exc.at(frame.module.file, stmt.line) from None
+
+    def stops_advance(self, stmt: ast.Statement, frame: Frame) -> bool:
+        """Whether the statement touches what stops the advance run (krl-reference 6.2)."""
+        key = id(stmt)
+        cached = self._stops.get(key)
+        if cached is None:
+            cached = isinstance(stmt, (ast.WaitFor, ast.WaitSec, ast.Halt, ast.Pulse))
+            if not cached and not isinstance(
+                stmt,
+                (ast.InterruptDecl, ast.If, ast.While, ast.Repeat, ast.Switch, ast.For, ast.Loop),
+            ):
+                cached = any(self.machine.stops_advance(n.name, frame) for n in _own_names(stmt))
+            elif isinstance(stmt, (ast.If, ast.While, ast.Repeat, ast.Switch)):
+                cond = stmt.selector if isinstance(stmt, ast.Switch) else stmt.condition
+                cached = any(self.machine.stops_advance(n.name, frame) for n in _names(cond))
+            self._stops[key] = cached
+        return cached
+
+    def exec_assign(self, stmt: ast.Assign, frame: Frame):
+        target = stmt.target
+        if (
+            isinstance(target, ast.Index)
+            and isinstance(target.value, ast.Name)
+            and target.value.name.upper() == "$CYCFLAG"
+        ):
+            # A cyclic flag: the controller evaluates the expression every cycle from now on.
+            self.machine.define_cycflag(self.int_value(target.indices[0], frame), stmt.value, frame)
+            return
+        ref = self.ref(target, frame)
+        ref.set(self.eval(stmt.value, frame))
+
+    def exec_call(self, stmt: ast.CallStatement, frame: Frame) -> Exec:
+        call = stmt.call
+        target = self.routine(call.name, frame)
+        if target is None:
+            system = self.machine.system_routine(call.name)
+            if system is None:
+                raise KrlRuntimeError(f"{call.name} is not a routine of the loaded tree")
+            result = system(self, call, frame)
+            if result is not None:
+                yield from result
+            return
+        try:
+            yield from self.call(target, call, frame)
+        except ResumeUnwind as unwind:
+            if unwind.frame is not frame:
+                raise
+            self.machine.resumed(frame)
+        except ReturnSignal:
+            if target[0].return_type is None:
+                raise
+            # A function called as a statement: KRL does not allow it, the value is dropped.
+
+    def exec_if(self, stmt: ast.If, frame: Frame) -> Exec:
+        if self.condition(stmt.condition, frame, "IF"):
+            yield from self.block(stmt.body, frame)
+        elif stmt.orelse:
+            yield from self.block(stmt.orelse, frame)
+
+    def exec_switch(self, stmt: ast.Switch, frame: Frame) -> Exec:
+        selector = self.eval(stmt.selector, frame)
+        for case in stmt.cases:
+            if any(_compare("==", selector, self.eval(v, frame)) for v in case.values):
+                yield from self.block(case.body, frame)
+                return
+        if stmt.default:
+            yield from self.block(stmt.default, frame)
+
+    def exec_for(self, stmt: ast.For, frame: Frame) -> Exec:
+        ref = self.lookup(stmt.variable, frame)
+        start = self.int_value(stmt.start, frame)
+        stop = self.int_value(stmt.stop, frame)
+        step = self.int_value(stmt.step, frame) if stmt.step is not None else 1
+        if step == 0:
+            raise KrlRuntimeError("FOR with STEP 0")
+        ref.set(start)
+        try:
+            while (ref.get() <= stop) if step > 0 else (ref.get() >= stop):
+                yield from self.block(stmt.body, frame)
+                ref.set(ref.get() + step)
+        except LoopExit:
+            pass
+
+    def exec_while(self, stmt: ast.While, frame: Frame) -> Exec:
+        try:
+            while self.condition(stmt.condition, frame, "WHILE"):
+                yield from self.block(stmt.body, frame)
+        except LoopExit:
+            pass
+
+    def exec_repeat(self, stmt: ast.Repeat, frame: Frame) -> Exec:
+        try:
+            while True:
+                yield from self.block(stmt.body, frame)
+                if self.condition(stmt.condition, frame, "UNTIL"):
+                    break
+        except LoopExit:
+            pass
+
+    def exec_loop(self, stmt: ast.Loop, frame: Frame) -> Exec:
+        try:
+            while True:
+                yield from self.block(stmt.body, frame)
+        except LoopExit:
+            pass
+
+    def condition(self, expr: ast.Expr, frame: Frame, what: str) -> bool:
+        value = self.eval(expr, frame)
+        if not isinstance(value, bool):
+            raise KrlRuntimeError(f"the condition of {what} is {type_name_of(value)}, not BOOL")
+        return value
+
+    def exec_wait_for(self, stmt: ast.WaitFor, frame: Frame) -> Exec:
+        if not self.condition(stmt.condition, frame, "WAIT FOR"):
+            yield Wait("WAIT FOR", lambda: self.condition(stmt.condition, frame, "WAIT FOR"))
+
+    def exec_wait_sec(self, stmt: ast.WaitSec, frame: Frame) -> Exec:
+        seconds = self.eval(stmt.seconds, frame)
+        if not _number(seconds) or seconds < 0:
+            raise KrlRuntimeError(f"WAIT SEC needs a time of 0 s or more, not {seconds!r}")
+        until = self.machine.time_s + seconds
+        if seconds > 0:
+            yield Wait("WAIT SEC", lambda: self.machine.time_s >= until - 1e-9)
+
+    def exec_return(self, stmt: ast.Return, frame: Frame):
+        raise ReturnSignal(self.eval(stmt.value, frame) if stmt.value is not None else None)
+
+    def exec_goto(self, stmt: ast.Goto, frame: Frame):
+        raise GotoSignal(stmt.label.upper(), frame.module.file, stmt.line)
+
+    def exec_exit(self, stmt, frame):
+        raise LoopExit()
+
+    def exec_continue(self, stmt, frame):
+        self.continue_next = True
+
+    def exec_nothing(self, stmt, frame):
+        return None
+
+    def exec_halt(self, stmt, frame):
+        raise KrlRuntimeError("HALT: the program stops and waits for the operator's Start")
+
+    def exec_pulse(self, stmt: ast.Pulse, frame: Frame):
+        ref = self.ref(stmt.signal, frame)
+        level = self.eval(stmt.level, frame)
+        seconds = self.eval(stmt.seconds, frame)
+        self.machine.pulse(ref, level, seconds)
+
+    def exec_interrupt_decl(self, stmt: ast.InterruptDecl, frame: Frame):
+        self.machine.interrupts.declare(stmt, frame, self.int_value(stmt.number, frame))
+
+    def exec_interrupt_switch(self, stmt: ast.InterruptSwitch, frame: Frame):
+        number = self.int_value(stmt.number, frame) if stmt.number is not None else None
+        self.machine.interrupts.switch(stmt.action.upper(), number, frame)
+
+    def exec_brake(self, stmt: ast.Brake, frame: Frame) -> Exec:
+        yield from self.machine.brake(stmt.mode.upper(), frame)
+
+    def exec_resume(self, stmt: ast.Resume, frame: Frame) -> Exec:
+        yield from self.machine.resume(frame)
+
+    def exec_motion(self, stmt: ast.Motion, frame: Frame) -> Exec:
+        yield from self.machine.motion(stmt, frame)
+
+    def exec_trigger(self, stmt: ast.Trigger, frame: Frame):
+        if stmt.reference.upper() != "DISTANCE":
+            raise KrlRuntimeError(
+                f"TRIGGER WHEN {stmt.reference.upper()} does not exist on profile "
+                f"{self.machine.profile} (only DISTANCE is modelled)"
+            )
+        distance = self.int_value(stmt.position, frame)
+        if distance not in (0, 1):
+            raise KrlRuntimeError(f"TRIGGER WHEN DISTANCE={distance}: only 0 (start) and 1 (end)")
+        delay = self.eval(stmt.delay, frame)
+        if not _number(delay):
+            raise KrlRuntimeError("TRIGGER ... DELAY needs a time in ms")
+        priority = self.int_value(stmt.priority, frame) if stmt.priority is not None else None
+        if isinstance(stmt.action, ast.CallStatement) and priority is None:
+            raise KrlRuntimeError("TRIGGER ... DO with a subprogram call needs PRIO=")
+        self.machine.trigger(distance, float(delay) / 1000.0, stmt.action, priority, frame)
+
+
+class _Alias(Ref):
+    """An :OUT parameter: the callee's name for the caller's storage."""
+
+    def __init__(self, target: Ref, t: KrlType):
+        self.target = target
+        self.type = target.type if getattr(target, "type", None) is not None else t
+
+    def get(self):
+        return self.target.get()
+
+    def set(self, value) -> None:
+        self.target.set(value)
+
+
+class SystemArray(Ref):
+    """A system variable array whose elements the controller computes ($IN, $OUT, $TIMER ...)."""
+
+    def __init__(self, name: str, t: KrlType, getter, setter=None):
+        self.name = name
+        self.type = t
+        self.getter = getter
+        self.setter = setter
+
+    def at(self, index) -> Ref:
+        if not isinstance(index, int) or isinstance(index, bool):
+            raise KrlRuntimeError(f"{self.name}[]: the index must be INT")
+        size = self.type.dims[0]
+        if not 1 <= index <= size:
+            raise KrlRuntimeError(
+                f"Array index inadmissible: {self.name}[{index}] (1..{size})", 1409
+            )
+        return _SystemElement(self, index)
+
+    def get(self):
+        raise KrlRuntimeError(f"{self.name} can only be read element by element")
+
+
+class _SystemElement(Ref):
+    def __init__(self, array: SystemArray, index: int):
+        self.array = array
+        self.index = index
+        self.type = array.type.element
+
+    def get(self):
+        return self.array.getter(self.index)
+
+    def set(self, value) -> None:
+        if self.array.setter is None:
+            raise KrlRuntimeError(f"{self.array.name} is write-protected", 1421)
+        self.array.setter(self.index, value)
+
+
+def _cell(name: str, t: KrlType, interp: Interpreter):
+    from verifier.controller.storage import Cell
+    from verifier.controller.values import default_value
+
+    return Cell(name, t, default_value(t, interp.types))
+
+
+def _declared_types(routine: ast.Routine, interp: Interpreter) -> dict[str, KrlType]:
+    cache = interp.__dict__.setdefault("_decl_cache", {})
+    found = cache.get(id(routine))
+    if found is None:
+        found = {}
+        for decl in routine.declarations:
+            if isinstance(decl, ast.VarDecl):
+                for item in decl.items:
+                    dims = tuple(const_int(d) for d in item.dims or ())
+                    found.setdefault(item.name.upper(), KrlType(decl.type_name.upper(), dims))
+        cache[id(routine)] = found
+    return found
+
+
+def const_int(expr) -> int:
+    """The value of a constant INT expression (array sizes): a literal, maybe negated."""
+    value = ast.literal_int(expr)
+    if value is None:
+        raise KrlRuntimeError("an array size must be an INT literal")
+    return value
+
+
+def _label_index(body, label: str) -> int | None:
+    for i, stmt in enumerate(body):
+        if isinstance(stmt, ast.Label) and stmt.name.upper() == label:
+            return i
+    return None
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def _compare(op: str, left, right) -> bool:
+    if _number(left) and _number(right):
+        pass
+    elif (
+        isinstance(left, bool)
+        and isinstance(right, bool)
+        or (isinstance(left, EnumValue) and isinstance(right, EnumValue))
+    ):
+        if op not in ("==", "<>"):
+            raise KrlRuntimeError(f"'{op}' cannot compare {type_name_of(left)} values")
+        left, right = (left.name, right.name) if isinstance(left, EnumValue) else (left, right)
+    elif isinstance(left, list) and isinstance(right, (str, list)) or isinstance(left, str):
+        left = string_of(left) if isinstance(left, list) else left
+        right = string_of(right) if isinstance(right, list) else right
+    else:
+        raise KrlRuntimeError(
+            f"'{op}' cannot compare {type_name_of(left)} with {type_name_of(right)}"
+        )
+    if op == "==":
+        return left == right
+    if op == "<>":
+        return left != right
+    if op == "<":
+        return left < right
+    if op == "<=":
+        return left <= right
+    if op == ">":
+        return left > right
+    return left >= right
+
+
+def _names(expr) -> list[ast.Name]:
+    out = []
+    stack = [expr]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, ast.Name):
+            out.append(node)
+        elif isinstance(node, ast.Node):
+            for value in vars(node).values():
+                if isinstance(value, ast.Node):
+                    stack.append(value)
+                elif isinstance(value, tuple):
+                    stack.extend(v for v in value if isinstance(v, ast.Node))
+    return out
+
+
+def _own_names(stmt: ast.Statement) -> list[ast.Name]:
+    """The names a statement reads or writes itself (not those of the blocks inside it)."""
+    return _names(stmt)
+
+
+def _text(expr) -> str:
+    if isinstance(expr, ast.Name):
+        return expr.name.upper()
+    if isinstance(expr, ast.Index):
+        return f"{_text(expr.value)}[]"
+    if isinstance(expr, ast.Member):
+        return f"{_text(expr.value)}.{expr.member.upper()}"
+    return "value"
+
+
+_HANDLERS = {
+    ast.Assign: Interpreter.exec_assign,
+    ast.CallStatement: Interpreter.exec_call,
+    ast.If: Interpreter.exec_if,
+    ast.Switch: Interpreter.exec_switch,
+    ast.For: Interpreter.exec_for,
+    ast.While: Interpreter.exec_while,
+    ast.Repeat: Interpreter.exec_repeat,
+    ast.Loop: Interpreter.exec_loop,
+    ast.WaitFor: Interpreter.exec_wait_for,
+    ast.WaitSec: Interpreter.exec_wait_sec,
+    ast.Return: Interpreter.exec_return,
+    ast.Goto: Interpreter.exec_goto,
+    ast.Label: Interpreter.exec_nothing,
+    ast.Exit: Interpreter.exec_exit,
+    ast.Continue: Interpreter.exec_continue,
+    ast.Confirm: Interpreter.exec_nothing,
+    ast.Halt: Interpreter.exec_halt,
+    ast.Pulse: Interpreter.exec_pulse,
+    ast.InterruptDecl: Interpreter.exec_interrupt_decl,
+    ast.InterruptSwitch: Interpreter.exec_interrupt_switch,
+    ast.Brake: Interpreter.exec_brake,
+    ast.Resume: Interpreter.exec_resume,
+    ast.Motion: Interpreter.exec_motion,
+    ast.Trigger: Interpreter.exec_trigger,
+}
+
+__all__ = ["Frame", "Interpreter", "ItemRef", "ResumeUnwind", "SystemArray", "Wait"]

@@ -1,0 +1,438 @@
+"""The KR C1 controller model: 12 ms IPO ticks, inputs and outputs, timers, interrupts, the
+advance run (the interpreter's threads) and the main run (`verifier.controller.motion.MainRun`).
+
+Per tick: the inputs the controller sees are updated (a change becomes visible after the input
+filter delay, at the next tick: together 0..14 ms on the KR C1), timers advance, the conditions of
+the active interrupts are evaluated and rising edges latch $POS_INT, pending interrupts start their
+handlers at the advance-run position, the interpreter runs until it has to wait, and the main run
+interpolates one step.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from krlgen.model.robot import KR15, RobotModel
+from verifier.controller.interpreter import Frame, Interpreter, ResumeUnwind, Wait
+from verifier.controller.interrupts import Firing, Interrupts
+from verifier.controller.kinematics import KinematicsError
+from verifier.controller.motion import MainRun
+from verifier.controller.motion_statements import MotionStatements, Trigger
+from verifier.controller.storage import Program, Ref
+from verifier.controller.system_state import ADVANCE_STOP_VARS, SystemState
+from verifier.controller.values import UNSET, EnumValue, KrlRuntimeError, KrlType, predefined_types
+from verifier.krl import ast
+from verifier.krl.program_tree import ProgramTree
+
+IO_SIZE = {"krc1": 1026, "krc2": 4096, "krc4": 8192}
+TIMERS = {"krc1": 16, "krc2": 32, "krc4": 64}
+HOME = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)
+
+__all__ = ["ADVANCE_STOP_VARS", "HOME", "Controller", "RunResult"]
+
+
+class ResumeRequest(Exception):
+    """Raised out of a handler's generator: RESUME to the frame that declared the interrupt."""
+
+    def __init__(self, frame: Frame):
+        self.frame = frame
+
+
+@dataclass
+class Thread:
+    """The main program, or one running interrupt handler, with its frames."""
+
+    gen: object
+    frames: list = field(default_factory=list)
+    wait: Wait | None = None
+    firing: Firing | None = None
+    pending_throw: BaseException | None = None
+
+    @property
+    def priority(self) -> int | None:
+        return self.firing.declared.number if self.firing else None
+
+
+@dataclass
+class RunResult:
+    status: str  # ok | error
+    error: KrlRuntimeError | None
+    time_s: float
+    events: list[dict]
+    trace: list[dict]
+
+
+class Controller(SystemState, MotionStatements):
+    """One robot controller running one program of a tree."""
+
+    def __init__(
+        self,
+        tree: ProgramTree,
+        model: RobotModel = KR15,
+        profile: str = "krc1",
+        axes: tuple[float, ...] = HOME,
+        tick_s: float = 0.012,
+        input_delay_s: float = 0.002,
+        statement_budget: int = 100_000,
+        trace: bool = False,
+        coverage: bool = False,
+    ):
+        self.model = model
+        self.profile = profile
+        self.tick_s = tick_s
+        self.input_delay_s = input_delay_s
+        self.statement_budget = statement_budget
+        self.max_call_depth = 20
+        self.time_s = 0.0
+        self.events: list[dict] = []
+        self.trace_lines: list[dict] | None = [] if trace else None
+        # (file, line) -> how often its statement ran; None keeps the tick cost unchanged.
+        self.lines_run: dict[tuple[str, int], int] | None = {} if coverage else None
+        self.tick_hooks: list[Callable[[Controller], None]] = []
+        self._constants = Interpreter(_Types(predefined_types()), self)
+        self.program = Program(tree, self.const_eval)
+        self.interp = Interpreter(self.program, self)
+        self.interrupts = Interrupts(self._evaluate_condition, self._latch)
+        self.main_run = MainRun(model, tuple(axes), tick_s)
+        size = IO_SIZE[profile]
+        self.inputs_seen = [False] * (size + 1)
+        self._changes: dict[int, list[tuple[float, bool]]] = {}
+        self.outputs = [False] * (size + 1)
+        self.timers = [0] * (TIMERS[profile] + 1)
+        self.timer_stopped = [True] * (TIMERS[profile] + 1)
+        self.flags = [False] * 1025
+        self.cycflags = [False] * 33
+        self._cycflag_exprs: dict[int, tuple[ast.Expr, Frame]] = {}
+        self.analog_in = [0.0] * 33
+        self.analog_out = [0.0] * 33
+        self.pulses: list[tuple[float, Ref, object]] = []
+        self.threads: list[Thread] = []
+        self.current: Thread | None = None
+        self.last_statement: tuple[str, int] | None = None
+        self.planned_axes = tuple(axes)
+        self._triggers: list[Trigger] = []  # waiting for the next motion block
+        self._block_triggers: dict[int, tuple[object, list[Trigger]]] = {}
+        self._actions: list[tuple[float, Trigger]] = []  # due at a time of the main run
+        self._sys = self._system_cells()
+
+    # ------------------------------------------------------------------ system variables
+
+    def const_eval(self, expr: ast.Expr):
+        """Initial values of data lists: literals, aggregates, signs, enum values."""
+        for node in _nodes(expr):
+            if isinstance(node, ast.Name):
+                raise KrlRuntimeError(f"{node.name}: a data-list initial value must be a constant")
+        return self._constants.eval(expr, None)
+
+    # ------------------------------------------------------------------ interrupts
+
+    def _evaluate_condition(self, expr: ast.Expr, frame: Frame):
+        return self.interp.eval(expr, frame)
+
+    def _latch(self, declared) -> Firing:
+        axes = tuple(self.main_run.axes)
+        firing = Firing(declared, self.time_s, axes, self._pose_value(axes))
+        self.events.append(
+            {"t": round(self.time_s, 6), "kind": "interrupt", "number": declared.number}
+        )
+        return firing
+
+    def enter(self, frame: Frame) -> None:
+        self.current.frames.append(frame)
+
+    def leave(self, frame: Frame) -> None:
+        frame.alive = False
+        thread = self.current
+        if thread is not None and thread.frames and thread.frames[-1] is frame:
+            thread.frames.pop()
+        self.interrupts.frame_left(frame)
+
+    def _start_handler(self, firing: Firing) -> None:
+        declared = firing.declared
+        caller = declared.frame
+        target = self.interp.routine(declared.handler.name, caller)
+        if target is None:
+            raise KrlRuntimeError(
+                f"interrupt {declared.number}: handler {declared.handler.name} does not exist"
+            )
+        below = self.threads[-1]
+        depth = below.frames[-1].depth if below.frames else 0
+        pseudo = Frame(caller.routine, caller.module, cells=caller.cells, depth=depth)
+        thread = Thread(gen=None, firing=firing)
+        self.threads.append(thread)
+        self.current = thread
+        thread.gen = self.interp.call(target, declared.handler, pseudo, is_handler=True)
+
+    # ------------------------------------------------------------------ motion
+
+    def advance_stop(self, frame: Frame) -> Wait:
+        thread = self.current
+        if thread is not None and thread.firing is not None:
+            # An interrupt or trigger program plans no motion of its own: its advance-run stops
+            # do not wait for the interrupted motion, only for a BRAKE to end (README).
+            return Wait("advance-run stop", lambda: not self.main_run.braking)
+        return Wait("advance-run stop", lambda: self.main_run.at_rest)
+
+    def brake(self, mode: str, frame: Frame):
+        if self.current.firing is None:
+            raise KrlRuntimeError(
+                "Instruction inadmissible: BRAKE outside an interrupt program", 1425
+            )
+        if mode == "FF" and self.profile != "krc4":
+            raise KrlRuntimeError(f"BRAKE FF does not exist on profile {self.profile}")
+        if self.main_run.moving:
+            self.main_run.brake(fast=mode in ("F", "FF"))
+            self.events.append(
+                {"t": round(self.time_s, 6), "kind": "brake", "mode": mode or "normal"}
+            )
+            yield Wait("BRAKE", lambda: not self.main_run.moving)
+
+    def resume(self, frame: Frame):
+        thread = self.current
+        if thread.firing is None:
+            raise KrlRuntimeError(
+                "Instruction inadmissible: RESUME outside an interrupt program", 1425
+            )
+        declaring = thread.firing.declared.frame
+        holder = next((t for t in self.threads[:-1] if declaring in t.frames), None)
+        if holder is None or not declaring.alive:
+            raise KrlRuntimeError(
+                f"RESUME: the routine that declared interrupt "
+                f"{thread.firing.declared.number} has returned already"
+            )
+        if holder.frames[-1] is declaring:
+            raise KrlRuntimeError(
+                "Impermissible program structure for RESUME: the advance run is "
+                f"already back in {declaring.routine.name}, which declared "
+                f"interrupt {thread.firing.declared.number}"
+            )
+        if self.main_run.moving:  # RESUME without BRAKE: stop on the path first (README)
+            self.main_run.brake(fast=False)
+            yield Wait("RESUME", lambda: not self.main_run.moving)
+        raise ResumeRequest(declaring)
+
+    def resumed(self, frame: Frame) -> None:
+        """The declaring frame caught the unwinding: drop the motion its callees had planned."""
+        self.main_run.discard(
+            lambda b: b.tag is not None and b.tag[0].alive and b.tag[0].depth <= frame.depth
+        )
+        self.planned_axes = tuple(self.main_run.axes)
+        self.events.append(
+            {"t": round(self.time_s, 6), "kind": "resume", "routine": frame.routine.name.upper()}
+        )
+
+    def _handle_resume(self, request: ResumeRequest) -> None:
+        declaring = request.frame
+        while declaring not in self.threads[-1].frames:
+            thread = self.threads.pop()
+            self.current = thread
+            thread.gen.close()
+        holder = self.threads[-1]
+        holder.pending_throw = ResumeUnwind(declaring)
+        holder.wait = None
+        self.current = holder
+
+    # ------------------------------------------------------------------ system routines
+
+    def system_routine(self, name: str):
+        key = name.upper()
+        if key == "BAS":
+            return self._bas
+        if key == "IR_STOPM":
+            return lambda interp, call, frame: None
+        return None
+
+    def _bas(self, interp: Interpreter, call: ast.Call, frame: Frame):
+        command = (
+            interp.eval(call.args[0], frame) if call.args and call.args[0] is not None else None
+        )
+        value = (
+            interp.eval(call.args[1], frame)
+            if len(call.args) > 1 and call.args[1] is not None
+            else 0
+        )
+        name = command.name if isinstance(command, EnumValue) else str(command)
+        if name == "INITMOV":
+            fresh = Controller._system_cells(self)
+            for key in ("$VEL", "$ACC", "$APO", "$VEL_AXIS", "$ACC_AXIS", "$ADVANCE", "$ORI_TYPE"):
+                self._sys[key].value = fresh[key].value
+        elif name == "PTP_PARAMS":
+            self._sys["$VEL_AXIS"].value = [float(value)] * 6
+        elif name == "CP_PARAMS":
+            self._sys["$VEL"].value["CP"] = 2.0 * float(value) / 100.0
+        else:
+            raise KrlRuntimeError(f"BAS(#{name}) is not modelled by krlgen's controller")
+
+    # ------------------------------------------------------------------ running
+
+    def trace(self, frame: Frame, stmt: ast.Statement) -> None:
+        where = (frame.module.file, stmt.line)
+        self.last_statement = where
+        if self.lines_run is not None:
+            self.lines_run[where] = self.lines_run.get(where, 0) + 1
+        if self.trace_lines is not None:
+            self.trace_lines.append(
+                {"t": round(self.time_s, 6), "file": frame.module.file, "line": stmt.line}
+            )
+
+    def _step(self) -> bool:
+        """Run the interpreter until it waits; False when the program has ended."""
+        self.interp.statements_run = 0
+        while self.threads:
+            firing = self.interrupts.next_firing(self.threads[-1].priority)
+            if firing is not None:
+                self._start_handler(firing)
+                continue
+            thread = self.threads[-1]
+            self.current = thread
+            if thread.pending_throw is None and thread.wait is not None and not thread.wait.ready():
+                return True
+            try:
+                if thread.pending_throw is not None:
+                    exc, thread.pending_throw = thread.pending_throw, None
+                    thread.wait = thread.gen.throw(exc)
+                else:
+                    thread.wait = thread.gen.send(None)
+            except StopIteration:
+                self.threads.pop()
+                # The last handler ended without RESUME: a braked robot goes on along its path.
+                last_handler = thread.firing is not None and not any(t.firing for t in self.threads)
+                if last_handler and self.main_run.stopped_on_path:
+                    self.main_run.continue_path()
+                continue
+            except ResumeRequest as request:
+                self._handle_resume(request)
+        return False
+
+    def _main(self, target, args: tuple):
+        root = Frame(target[0], target[1], depth=0)
+        self.current.frames.append(root)
+        call = ast.Call(name=target[0].name, args=args, line=target[0].line, column=1)
+        yield from self.interp.call(target, call, root)
+        yield Wait("END: the last motion", lambda: self.main_run.at_rest)
+
+    def run(self, module: str, args: tuple = (), until_s: float = 60.0) -> RunResult:
+        """Run the main routine of `module` until its END, an error, or `until_s`."""
+        entry = self.program.modules.get(module.upper())
+        if entry is None or module.upper() not in entry.routines:
+            raise KrlRuntimeError(f"no module {module} in the loaded tree")
+        target = (entry.routines[module.upper()], entry)
+        main = Thread(gen=None)
+        self.threads = [main]
+        self.current = main
+        main.gen = self._main(target, args)
+        error = None
+        try:
+            while True:
+                # The cell catches up with this tick first (its barriers switch at times within
+                # the last cycle), then the controller samples what it sees now.
+                for hook in self.tick_hooks:
+                    hook(self)
+                self._sample_inputs()
+                self._update_cycflags()
+                self._run_due_actions()
+                self.interrupts.detect()
+                if not self._step():
+                    break
+                try:
+                    self.main_run.tick()
+                except KinematicsError as exc:
+                    raise KrlRuntimeError(exc.message) from None
+                self._collect_motion_events()
+                self._advance_time()
+                if self.time_s > until_s + 1e-9:
+                    raise KrlRuntimeError(
+                        f"still running after {until_s:g} s of simulated time, the time limit"
+                    )
+        except KrlRuntimeError as exc:
+            error = exc
+            if not exc.file and self.last_statement:
+                exc.at(*self.last_statement)
+        except (
+            ArithmeticError,
+            TypeError,
+            ValueError,
+            KeyError,
+            IndexError,
+            AttributeError,
+        ) as exc:
+            # A program the model cannot handle must still end with a message, not a traceback.
+            error = KrlRuntimeError(
+                f"krlgen's controller model failed here ({type(exc).__name__}: "
+                f"{exc}); please report this program"
+            )
+            if self.last_statement:
+                error.at(*self.last_statement)
+        self._collect_motion_events()
+        return RunResult(
+            "error" if error else "ok",
+            error,
+            round(self.time_s, 6),
+            self.events,
+            self.trace_lines or [],
+        )
+
+    def _collect_motion_events(self) -> None:
+        for time_s, kind, block in self.main_run.events:
+            self._schedule_triggers(time_s, kind, block)
+            tag = block.tag or (None, 0, "")
+            self.events.append(
+                {"t": round(time_s, 6), "kind": kind, "file": tag[2], "line": tag[1]}
+            )
+
+    def data_lists(self) -> dict:
+        """Every data-list variable of the tree: {NAME: value} (upper case), JSON-ready."""
+        out = {}
+        for module in self.program.modules.values():
+            for name, cell in module.cells.items():
+                out.setdefault(name, _json(cell.value, cell.type, self.program.types))
+        return out
+
+    def changed_data(self) -> list[str]:
+        """Data-list variables whose value the run changed (not written back to any file)."""
+        changed = []
+        for module in self.program.modules.values():
+            for name, cell in module.cells.items():
+                if cell.value != module.initial.get(name):
+                    changed.append(f"{module.name}.{name}")
+        return changed
+
+
+@dataclass
+class _Types:
+    """What the constant evaluator needs of a program before the program is loaded."""
+
+    types: object
+
+
+def _nodes(expr):
+    stack = [expr]
+    while stack:
+        node = stack.pop()
+        yield node
+        for value in vars(node).values():
+            if isinstance(value, ast.Node):
+                stack.append(value)
+            elif isinstance(value, tuple):
+                stack.extend(v for v in value if isinstance(v, ast.Node))
+
+
+def _json(value, t: KrlType, types):
+    from verifier.controller.values import string_of
+
+    if value is UNSET:
+        return None
+    if t.dims:
+        if t.name == "CHAR" and len(t.dims) == 1:
+            return string_of(value)
+        return [_json(v, KrlType(t.name, t.dims[1:]), types) for v in value]
+    if isinstance(value, EnumValue):
+        return f"#{value.name}"
+    if isinstance(value, dict):
+        return {
+            k: _json(v, types.member_type(t.name, k) or KrlType("?"), types)
+            for k, v in value.items()
+            if k != "__partial__"
+        }
+    return value

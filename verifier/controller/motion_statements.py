@@ -1,0 +1,190 @@
+"""Motion statements as the advance run plans them: targets, REL forms, the parameters snapshot,
+the motion queue by $ADVANCE, and TRIGGER WHEN DISTANCE actions on the next block.
+
+`MotionStatements` is mixed into `verifier.controller.krc.Controller`; the main run
+(`verifier.controller.motion.MainRun`) executes the blocks.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from krlgen.model.frames import Frame as KFrame
+from verifier.controller.interpreter import Frame, Wait
+from verifier.controller.interrupts import Declared, Firing
+from verifier.controller.kinematics import KinematicsError, solve, tcp_pose
+from verifier.controller.motion import MotionBlock, MotionParams
+from verifier.controller.values import UNSET, KrlRuntimeError
+from verifier.krl import ast
+
+
+@dataclass
+class Trigger:
+    """A TRIGGER WHEN DISTANCE action, waiting for its block or its time."""
+
+    distance: int
+    delay_s: float
+    action: ast.Statement
+    priority: int | None
+    frame: Frame
+
+
+class MotionStatements:
+    """Planning motion statements into the main run (mixed into Controller)."""
+
+    def params(self) -> MotionParams:
+        vel, acc, apo = self._sys["$VEL"].value, self._sys["$ACC"].value, self._sys["$APO"].value
+        base, tool = self._frames()
+        return MotionParams(
+            vel_cp=float(vel["CP"]),
+            acc_cp=float(acc["CP"]),
+            vel_ori=float(vel["ORI1"]),
+            acc_ori=float(acc["ORI1"]),
+            vel_axis=tuple(float(v) for v in self._sys["$VEL_AXIS"].value),
+            acc_axis=tuple(float(v) for v in self._sys["$ACC_AXIS"].value),
+            base=base,
+            tool=tool,
+            apo_cdis=float(apo["CDIS"]),
+            apo_cptp=float(apo["CPTP"]),
+            apo_cori=float(apo["CORI"]),
+            apo_cvel=float(apo["CVEL"]),
+            ori_type=self._sys["$ORI_TYPE"].value.name,
+        )
+
+    def motion(self, stmt: ast.Motion, frame: Frame):
+        if self.current.firing is not None:
+            raise KrlRuntimeError(
+                "a motion inside an interrupt handler is not modelled by krlgen's controller"
+            )
+        kind = stmt.kind.upper()
+        if kind not in ("PTP", "LIN", "CIRC", "PTP_REL", "LIN_REL", "CIRC_REL"):
+            raise KrlRuntimeError(f"{kind} does not exist on profile {self.profile}")
+        advance = self._sys["$ADVANCE"].value
+        if len(self.main_run.fifo) > advance:
+            yield Wait("motion queue full ($ADVANCE)", lambda: len(self.main_run.fifo) <= advance)
+        params = self.params()
+        values = [self.interp.eval(t, frame) for t in stmt.targets]
+        block = self._block(kind, values, stmt, frame, params)
+        try:
+            self.main_run.plan(block)
+        except KinematicsError as exc:
+            raise KrlRuntimeError(exc.message) from None
+        if self._triggers:
+            self._block_triggers[id(block)] = (block, self._triggers)
+            self._triggers = []
+
+    def trigger(
+        self, distance: int, delay_s: float, action: ast.Statement, priority, frame
+    ) -> None:
+        """TRIGGER WHEN DISTANCE: `action` runs `delay_s` after the start (0) or end (1) of the
+        next motion block, in parallel with the motion (krl-reference 4)."""
+        if distance == 0 and delay_s < 0:
+            raise KrlRuntimeError("TRIGGER WHEN DISTANCE=0 needs DELAY >= 0")
+        self._triggers.append(Trigger(distance, delay_s, action, priority, frame))
+
+    def _schedule_triggers(self, time_s: float, kind: str, block) -> None:
+        entry = self._block_triggers.get(id(block))
+        if entry is None or entry[0] is not block or kind != "motion_start":
+            return
+        duration = self.main_run.duration(block) or 0.0
+        for trig in entry[1]:
+            due = time_s + trig.delay_s + (duration if trig.distance == 1 else 0.0)
+            self._actions.append((max(due, time_s), trig))
+        del self._block_triggers[id(block)]
+
+    def _run_due_actions(self) -> None:
+        due = [a for a in self._actions if a[0] <= self.time_s + 1e-9]
+        for entry in sorted(due, key=lambda a: a[0]):
+            self._actions.remove(entry)
+            trig = entry[1]
+            self.events.append(
+                {"t": round(self.time_s, 6), "kind": "trigger", "line": trig.action.line}
+            )
+            if isinstance(trig.action, ast.Assign):
+                self.interp.exec_assign(trig.action, trig.frame)
+            else:
+                declared = Declared(
+                    trig.priority,
+                    ast.BoolLiteral(value=True, line=0, column=0),
+                    trig.action.call,
+                    trig.frame,
+                    is_global=True,
+                )
+                axes = tuple(self.main_run.axes)
+                self.interrupts.pending.append(
+                    Firing(declared, self.time_s, axes, self._pose_value(axes))
+                )
+
+    def _block(
+        self, kind: str, values: list, stmt: ast.Motion, frame: Frame, params: MotionParams
+    ) -> MotionBlock:
+        relative = kind.endswith("_REL")
+        base_kind = kind.removesuffix("_REL")
+        approximation = stmt.approximation[0].upper() if stmt.approximation else None
+        tag = (frame, stmt.line, frame.module.file)
+        start_axes = self.planned_axes
+        if base_kind == "PTP" and _is_axis(values[-1]):
+            target = [float(v) for v in start_axes]
+            for i in range(6):
+                v = values[-1].get(f"A{i + 1}", UNSET)
+                if v is not UNSET:
+                    target[i] = target[i] + float(v) if relative else float(v)
+            self.planned_axes = tuple(target)
+            return MotionBlock("PTP", tuple(target), params, approximation=approximation, tag=tag)
+        start = tcp_pose(self.model, start_axes, params.base, params.tool)
+        poses = [self._cartesian(v, start, relative, stmt.frame) for v in values]
+        target = poses[-1]
+        status = values[-1].get("S") if base_kind == "PTP" else None
+        turn = values[-1].get("T") if base_kind == "PTP" else None
+        status = None if status is UNSET else status
+        turn = None if turn is UNSET else turn
+        try:
+            self.planned_axes = tuple(
+                solve(
+                    self.model,
+                    target,
+                    params.base,
+                    params.tool,
+                    status=status,
+                    turn=turn,
+                    near=start_axes,
+                )
+            )
+        except KinematicsError as exc:
+            raise KrlRuntimeError(exc.message) from None
+        aux = poses[0] if base_kind == "CIRC" and len(poses) > 1 else None
+        return MotionBlock(
+            base_kind,
+            target,
+            params,
+            aux=aux,
+            status=status,
+            turn=turn,
+            approximation=approximation,
+            tag=tag,
+        )
+
+    def _cartesian(self, value, start: KFrame, relative: bool, frame_word: str | None) -> KFrame:
+        if not isinstance(value, dict):
+            raise KrlRuntimeError("a Cartesian motion needs a FRAME, POS or E6POS target")
+        parts = {k: (None if v is UNSET else v) for k, v in value.items() if k in "XYZABC"}
+        if relative:
+            rel = KFrame(*(float(parts.get(k) or 0.0) for k in "XYZABC"))
+            if (frame_word or "").upper().lstrip("#") == "TOOL":
+                return start * rel
+            return KFrame(
+                start.x + rel.x,
+                start.y + rel.y,
+                start.z + rel.z,
+                start.a + rel.a,
+                start.b + rel.b,
+                start.c + rel.c,
+            )
+        current = dict(zip("XYZABC", (start.x, start.y, start.z, start.a, start.b, start.c)))
+        return KFrame(
+            *(float(parts[k]) if parts.get(k) is not None else current[k] for k in "XYZABC")
+        )
+
+
+def _is_axis(value) -> bool:
+    return isinstance(value, dict) and any(k.startswith("A") and k[1:].isdigit() for k in value)

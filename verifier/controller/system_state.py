@@ -1,0 +1,292 @@
+"""The controller's state a program reads and writes: system variables, I/O, timers, flags.
+
+`SystemState` is the part of `verifier.controller.krc.Controller` behind `$`-names: the motion
+variables as cells, `$IN`/`$OUT` and their timing (a change becomes visible after the input filter
+delay, at the next tick), `$TIMER`, `$TIMER_FLAG`, `$FLAG`, `$CYCFLAG`, `$ANIN`/`$ANOUT`, `PULSE`,
+and the position variables computed from the main run ($POS_ACT, $POS_INT of the running
+interrupt program, $POS_RET). SIGNAL aliases read and write through it.
+"""
+
+from __future__ import annotations
+
+import bisect
+
+from krlgen.model.frames import Frame as KFrame
+from verifier.controller.interpreter import Frame, SystemArray
+from verifier.controller.interrupts import Firing
+from verifier.controller.kinematics import status_turn, tcp_pose
+from verifier.controller.storage import Cell, CellRef, ReadOnly, Ref, Signal
+from verifier.controller.values import (
+    EnumValue,
+    KrlRuntimeError,
+    KrlType,
+    default_value,
+    frame_of,
+    frame_value,
+)
+from verifier.krl import ast
+
+# System variables whose access stops the advance run (krl-reference 6.2; the position variables
+# are listed there as [M], taken as stopping here, see the README's model assumptions).
+ADVANCE_STOP_VARS = frozenset(
+    """$IN $OUT $ANIN $ANOUT $POS_ACT $AXIS_ACT $POS_INT $AXIS_INT $POS_RET $AXIS_RET $POS_BACK
+    $POS_FOR $AXIS_BACK $AXIS_FOR""".split()  # noqa: SIM905
+)
+
+
+class SystemState:
+    """System variables and I/O of a controller (mixed into Controller, which sets the fields)."""
+
+    def _system_cells(self) -> dict[str, Cell]:
+        types = self.program.types
+
+        def cell(name: str, type_name: str, value, dims: tuple[int, ...] = ()) -> Cell:
+            c = Cell(name, KrlType(type_name, dims), default_value(KrlType(type_name, dims), types))
+            CellRef(c, types).set(value)
+            return c
+
+        null = frame_value(KFrame())
+        cells = {
+            # The values BAS(#INITMOV) sets from $CONFIG's defaults (krl-reference 5.2).
+            "$VEL": cell("$VEL", "CP", {"CP": 2.0, "ORI1": 200.0, "ORI2": 200.0}),
+            "$ACC": cell("$ACC", "CP", {"CP": 2.3, "ORI1": 100.0, "ORI2": 100.0}),
+            "$APO": cell("$APO", "CONT", {"CVEL": 100, "CPTP": 50, "CDIS": 3.0, "CORI": 5.0}),
+            "$VEL_AXIS": cell("$VEL_AXIS", "REAL", [100.0] * 6, (6,)),
+            "$ACC_AXIS": cell("$ACC_AXIS", "REAL", [100.0] * 6, (6,)),
+            "$ADVANCE": cell("$ADVANCE", "INT", 3),
+            "$BASE": cell("$BASE", "FRAME", null),
+            "$TOOL": cell("$TOOL", "FRAME", null),
+            "$ORI_TYPE": cell("$ORI_TYPE", "ORI_TYPE", EnumValue("VAR")),
+            "$CIRC_TYPE": cell("$CIRC_TYPE", "CIRC_TYPE", EnumValue("BASE")),
+            "$OV_PRO": cell("$OV_PRO", "INT", 100),
+            "$NEARPATHTOL": cell("$NEARPATHTOL", "REAL", 200.0),
+        }
+        self._read_only_cells = {
+            "$NULLFRAME": cell("$NULLFRAME", "FRAME", null),
+            "$WORLD": cell("$WORLD", "FRAME", null),
+            "$ROBROOT": cell("$ROBROOT", "FRAME", null),
+            "$STOPMESS": cell("$STOPMESS", "BOOL", False),
+            "$POWER_FAIL": cell("$POWER_FAIL", "BOOL", False),
+            "$MODE_OP": cell("$MODE_OP", "MODE_OP", EnumValue("AUT")),
+        }
+        return cells
+
+    def system_ref(self, name: str) -> Ref | None:
+        cell = self._sys.get(name)
+        types = self.program.types
+        if cell is not None:
+            return CellRef(cell, types)
+        cell = self._read_only_cells.get(name)
+        if cell is not None:
+            return ReadOnly(CellRef(cell, types), name)
+        io = len(self.outputs) - 1
+        if name == "$IN":
+            return SystemArray("$IN", KrlType("BOOL", (io,)), self._input)
+        if name == "$OUT":
+            return SystemArray(
+                "$OUT", KrlType("BOOL", (io,)), lambda i: self.outputs[i], self._set_output
+            )
+        if name == "$TIMER":
+            return SystemArray(
+                "$TIMER",
+                KrlType("INT", (len(self.timers) - 1,)),
+                lambda i: self.timers[i],
+                self._set_timer,
+            )
+        if name == "$TIMER_STOP":
+            return SystemArray(
+                "$TIMER_STOP",
+                KrlType("BOOL", (len(self.timers) - 1,)),
+                lambda i: self.timer_stopped[i],
+                self._stop_timer,
+            )
+        if name == "$TIMER_FLAG":
+            return SystemArray(
+                "$TIMER_FLAG",
+                KrlType("BOOL", (len(self.timers) - 1,)),
+                lambda i: self.timers[i] >= 0,
+            )
+        if name == "$FLAG":
+            return SystemArray(
+                "$FLAG", KrlType("BOOL", (1024,)), lambda i: self.flags[i], self._set_flag
+            )
+        if name == "$CYCFLAG":
+            return SystemArray("$CYCFLAG", KrlType("BOOL", (32,)), lambda i: self.cycflags[i])
+        if name == "$ANIN":
+            return SystemArray("$ANIN", KrlType("REAL", (32,)), lambda i: self.analog_in[i])
+        if name == "$ANOUT":
+            return SystemArray(
+                "$ANOUT", KrlType("REAL", (32,)), lambda i: self.analog_out[i], self._set_analog_out
+            )
+        positions = {
+            "$POS_ACT": lambda: self._pose_value(self.main_run.axes),
+            "$AXIS_ACT": lambda: _axis_value(self.main_run.axes),
+            "$POS_INT": lambda: self._firing().pose,
+            "$AXIS_INT": lambda: _axis_value(self._firing().axes),
+            "$POS_RET": lambda: self._pose_value(self._ret_axes()),
+            "$AXIS_RET": lambda: _axis_value(self._ret_axes()),
+        }
+        if name in positions:
+            type_name = "E6POS" if name.startswith("$POS") else "E6AXIS"
+            return ReadOnly(_Computed(positions[name], KrlType(type_name)), name)
+        return None
+
+    def _firing(self) -> Firing:
+        thread = self.current
+        if thread is None or thread.firing is None:
+            raise KrlRuntimeError("$POS_INT value invalid: only an interrupt program has it", 1422)
+        return thread.firing
+
+    def _ret_axes(self) -> tuple[float, ...]:
+        axes = self.main_run.axis_ret
+        if axes is None:
+            raise KrlRuntimeError("$POS_RET value invalid: the robot has not left its path", 1422)
+        return tuple(axes)
+
+    def _pose_value(self, axes) -> dict:
+        base, tool = self._frames()
+        pose = tcp_pose(self.model, axes, base, tool)
+        value = frame_value(pose)
+        value["S"], value["T"] = status_turn(self.model, axes)
+        value.update({f"E{i}": 0.0 for i in range(1, 7)})
+        return value
+
+    def _frames(self) -> tuple[KFrame, KFrame]:
+        return frame_of(self._sys["$BASE"].value), frame_of(self._sys["$TOOL"].value)
+
+    def signal_ref(self, signal: Signal) -> Ref:
+        return _SignalRef(self, signal)
+
+    def stops_advance(self, name: str, frame: Frame) -> bool:
+        key = name.upper()
+        if key in ADVANCE_STOP_VARS:
+            return True
+        module = frame.module
+        return (
+            key in module.signals or key in self.program.global_signals or key in module.imports
+        ) and key not in frame.cells
+
+    # ------------------------------------------------------------------ I/O and time
+
+    def set_input(self, index: int, value: bool, at_s: float | None = None) -> None:
+        """The physical input `index` changes to `value` at `at_s` (default: now)."""
+        if not 1 <= index < len(self.inputs_seen):
+            raise KrlRuntimeError(f"$IN[{index}] does not exist on profile {self.profile}")
+        changes = self._changes.setdefault(index, [])
+        bisect.insort(
+            changes, ((self.time_s if at_s is None else at_s) + self.input_delay_s, bool(value))
+        )
+
+    def physical_input(self, index: int) -> bool:
+        """The value the input `index` has (or will have) after the changes given so far."""
+        changes = self._changes.get(index)
+        return changes[-1][1] if changes else self.inputs_seen[index]
+
+    def _input(self, index: int) -> bool:
+        return self.inputs_seen[index]
+
+    def _sample_inputs(self) -> None:
+        for index, changes in self._changes.items():
+            while changes and changes[0][0] <= self.time_s + 1e-12:
+                _, value = changes.pop(0)
+                if self.inputs_seen[index] != value:
+                    self.inputs_seen[index] = value
+                    self.events.append(
+                        {
+                            "t": round(self.time_s, 6),
+                            "kind": "input",
+                            "index": index,
+                            "value": value,
+                        }
+                    )
+
+    def _set_output(self, index: int, value) -> None:
+        if not isinstance(value, bool):
+            raise KrlRuntimeError(f"$OUT[{index}] takes a BOOL")
+        if self.outputs[index] != value:
+            self.outputs[index] = value
+            self.events.append(
+                {"t": round(self.time_s, 6), "kind": "output", "index": index, "value": value}
+            )
+
+    def _set_timer(self, index: int, value) -> None:
+        self.timers[index] = int(value)
+
+    def _stop_timer(self, index: int, value) -> None:
+        self.timer_stopped[index] = bool(value)
+
+    def _set_flag(self, index: int, value) -> None:
+        self.flags[index] = bool(value)
+
+    def _set_analog_out(self, index: int, value) -> None:
+        if not -1.0 <= float(value) <= 1.0:
+            raise KrlRuntimeError(f"$ANOUT[{index}] takes -1.0 .. 1.0, not {value}")
+        self.analog_out[index] = float(value)
+
+    def define_cycflag(self, index: int, expr: ast.Expr, frame: Frame) -> None:
+        if not 1 <= index < len(self.cycflags):
+            raise KrlRuntimeError(f"Array index inadmissible: $CYCFLAG[{index}]", 1409)
+        self._cycflag_exprs[index] = (expr, frame)
+        self._update_cycflags()
+
+    def _update_cycflags(self) -> None:
+        for index, (expr, frame) in self._cycflag_exprs.items():
+            value = self.interp.eval(expr, frame)
+            if not isinstance(value, bool):
+                raise KrlRuntimeError(f"$CYCFLAG[{index}] needs a BOOL expression")
+            self.cycflags[index] = value
+
+    def pulse(self, ref: Ref, level, seconds) -> None:
+        ref.set(level)
+        self.pulses.append((self.time_s + float(seconds), ref, not level))
+
+    def _advance_time(self) -> None:
+        self.time_s += self.tick_s
+        step_ms = round(self.tick_s * 1000)
+        for i in range(1, len(self.timers)):
+            if not self.timer_stopped[i]:
+                self.timers[i] += step_ms
+        for due in [p for p in self.pulses if p[0] <= self.time_s + 1e-9]:
+            self.pulses.remove(due)
+            due[1].set(due[2])
+
+
+class _Computed(Ref):
+    def __init__(self, getter, t: KrlType):
+        self.getter = getter
+        self.type = t
+
+    def get(self):
+        return self.getter()
+
+
+class _SignalRef(Ref):
+    def __init__(self, controller: SystemState, signal: Signal):
+        self.c = controller
+        self.signal = signal
+        self.type = KrlType("BOOL" if signal.first == signal.last else "INT")
+
+    def _read(self, i: int) -> bool:
+        return self.c.inputs_seen[i] if self.signal.array == "$IN" else self.c.outputs[i]
+
+    def get(self):
+        s = self.signal
+        if s.first == s.last:
+            return self._read(s.first)
+        return sum(1 << n for n, i in enumerate(range(s.first, s.last + 1)) if self._read(i))
+
+    def set(self, value) -> None:
+        s = self.signal
+        if s.array != "$OUT":
+            raise KrlRuntimeError(f"{s.name} is an input signal ($IN) and write-protected", 1421)
+        if s.first == s.last:
+            self.c._set_output(s.first, value)
+        else:
+            for n, i in enumerate(range(s.first, s.last + 1)):
+                self.c._set_output(i, bool(int(value) >> n & 1))
+
+
+def _axis_value(axes) -> dict:
+    value = {f"A{i + 1}": float(a) for i, a in enumerate(axes)}
+    value.update({f"E{i}": 0.0 for i in range(1, 7)})
+    return value

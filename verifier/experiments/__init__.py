@@ -1,0 +1,1 @@
+"""Many trials: Monte Carlo sweeps, `krlgen tune`, every fault run and judged."""

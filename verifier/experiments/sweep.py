@@ -1,0 +1,284 @@
+"""Monte Carlo verification: many seeded trials per condition, counted with honest intervals.
+
+Trial K of condition C of a sweep with seed S draws its cell from a seed made of (S, C, K), so
+`--trial K` replays it alone with the same result, whatever `--jobs` ran the sweep. A condition
+is one combination of the `--vary KEY=V1,V2,...` values, applied to the cell file's keys and
+validated like the file itself.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import sys
+import traceback
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from krlgen.model.cell import Cell
+from krlgen.model.diagnostics import Finding, InputError
+
+OUTCOMES = ("S", "f", "U")
+
+
+def wilson(successes: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval of a proportion (95 % by default)."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def trial_seed(sweep_seed: int, condition: int, trial: int) -> int:
+    """The cell's seed of trial `trial` of condition `condition`."""
+    return int(np.random.SeedSequence([sweep_seed, condition, trial]).generate_state(1)[0])
+
+
+def parse_vary(texts: tuple[str, ...]) -> list[tuple[str, list]]:
+    """`KEY=V1,V2` options as (key, values); values are read as YAML scalars (`0.4`, `0.4 m/s`)."""
+    out = []
+    for text in texts:
+        key, sep, values = text.partition("=")
+        if not sep or not key.strip() or not values.strip():
+            raise InputError([Finding("--vary", 1, 1, f"{text!r} is not KEY=V1,V2,...")])
+        out.append((key.strip(), [yaml.safe_load(v.strip()) for v in values.split(",")]))
+    return out
+
+
+def cell_with(cell: Cell, changes: dict[str, object]) -> Cell:
+    """`cell` with the given key paths set, validated again like a cell file."""
+    from pydantic import ValidationError
+
+    from krlgen.model.cell import consistency_problems
+
+    data = cell.model_dump(exclude_none=True)
+    for path, value in changes.items():
+        node = data
+        parts = path.split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise InputError([Finding("--vary", 1, 1, f"{path}: {part} is no section")])
+        node[parts[-1]] = value
+    try:
+        varied = Cell.model_validate(data)
+    except ValidationError as exc:
+        first = exc.errors(include_url=False)[0]
+        where = ".".join(str(p) for p in first["loc"])
+        raise InputError([Finding("--vary", 1, 1, f"{first['msg']}", where)]) from None
+    problems = consistency_problems(varied)
+    if problems:
+        key, message = problems[0]
+        raise InputError([Finding("--vary", 1, 1, message, ".".join(key))])
+    return varied
+
+
+@dataclass
+class TrialResult:
+    condition: int
+    trial: int
+    seed: int
+    outcome: str | None  # None: the trial crashed
+    program_result: int | None = None
+    agrees: bool = False
+    silent_failure: bool = False
+    cycle_time_s: float | None = None
+    grasp_error_mm: dict | None = None
+    crash: str | None = None
+    lines_run: dict | None = None  # with coverage: {file name: {line: n}} (verifier.trial.coverage)
+
+
+@dataclass
+class Condition:
+    vary: dict
+    cell: Cell
+    results: list[TrialResult] = field(default_factory=list)
+    folder: Path | None = None  # the program it runs, when the varied keys change the program
+
+    def summary(self) -> dict:
+        done = [r for r in self.results if r.outcome is not None]
+        n = len(done)
+        counts = {o: sum(r.outcome == o for r in done) for o in OUTCOMES}
+        errors = [r.grasp_error_mm for r in done if r.grasp_error_mm]
+        cycle = [r.cycle_time_s for r in done if r.cycle_time_s is not None]
+
+        def stats(values: list[float]) -> dict:
+            if not values:
+                return {"mean": None, "worst": None}
+            return {"mean": float(np.mean(values)), "worst": float(np.max(np.abs(values)))}
+
+        return {
+            "vary": self.vary,
+            "counts": counts,
+            "rates": {o: (counts[o] / n if n else None) for o in OUTCOMES},
+            "ci95": {o: list(wilson(counts[o], n)) for o in OUTCOMES},
+            "silent_failures": sum(r.silent_failure for r in done),
+            "crashed": [
+                {"trial": r.trial, "seed": r.seed, "error": r.crash}
+                for r in self.results
+                if r.outcome is None
+            ],
+            "grasp_error_mm": {
+                "eta": stats([e["eta"] for e in errors]),
+                "xi": stats([e["xi"] for e in errors]),
+            },
+            "cycle_time_s": {
+                "mean": float(np.mean(cycle)) if cycle else None,
+                "max": float(np.max(cycle)) if cycle else None,
+            },
+        }
+
+
+def conditions_of(cell: Cell, vary: list[tuple[str, list]]) -> list[Condition]:
+    """Every combination of the varied values, in the order of the grid."""
+    if not vary:
+        return [Condition({}, cell)]
+    keys = [k for k, _ in vary]
+    out = []
+    for combo in itertools.product(*(values for _, values in vary)):
+        changes = dict(zip(keys, combo))
+        out.append(Condition(changes, cell_with(cell, changes)))
+    return out
+
+
+def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list[str]:
+    """Give each condition whose varied keys change the generated program (DS_MAX, the latency
+    compensation, I/O numbers ...) its own rebuilt program in `workdir`; the others run the
+    built tree as it is. Returns a note per rebuilt condition."""
+    from krlgen.generate.render import render_skill
+
+    built = render_skill(base, "cell.yaml")
+    notes = []
+    for n, condition in enumerate(conditions):
+        files = render_skill(condition.cell, "cell.yaml")
+        if files == built:
+            continue
+        folder = workdir / f"condition{n}"
+        folder.mkdir(parents=True, exist_ok=True)
+        for rel, data in files.items():
+            (folder / Path(rel).name).write_bytes(data)
+        condition.folder = folder
+        vary = ", ".join(f"{k}={v}" for k, v in condition.vary.items())
+        notes.append(
+            f"{vary} changes the generated program: that condition runs a program "
+            "krlgen rebuilt for it, not the files of the tree"
+        )
+    return notes
+
+
+def run_trial(job: tuple[Cell, Path, int, int, int, bool, tuple[str, ...]]) -> TrialResult:
+    """One trial in a worker; a crash of the trial is caught and reported, not raised. The
+    faults named in the job get their parameters from the condition's cell."""
+    from verifier.trial.faults import faults_for
+    from verifier.trial.verify import trial
+
+    cell, folder, condition, k, seed, coverage, fault_names = job
+    try:
+        faults = faults_for(cell, fault_names)
+        verdict = trial(cell, folder, seed, coverage=coverage, faults=faults)
+    except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the sweep
+        last = traceback.extract_tb(exc.__traceback__)[-1]
+        where = f"{Path(last.filename).name}:{last.lineno}"
+        return TrialResult(condition, k, seed, None, crash=f"{type(exc).__name__}: {exc} ({where})")
+    return TrialResult(
+        condition,
+        k,
+        seed,
+        verdict.outcome,
+        verdict.program_result,
+        verdict.agrees,
+        verdict.silent_failure,
+        verdict.cycle_time_s,
+        verdict.grasp_error_mm,
+        lines_run=verdict.lines_run,
+    )
+
+
+def sweep(
+    conditions: list[Condition],
+    folder: Path,
+    trials: int,
+    seed: int,
+    jobs: int,
+    progress: bool = False,
+    only_trial: int | None = None,
+    coverage: bool = False,
+    faults: tuple[str, ...] = (),
+) -> list[Condition]:
+    """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes;
+    with `coverage` each result carries its lines run (verifier.trial.coverage.merge adds them up).
+    Every trial has the `faults` (names, verifier.trial.faults) injected."""
+    numbers = [only_trial] if only_trial is not None else list(range(trials))
+    work = [
+        (c.cell, c.folder or folder, i, k, trial_seed(seed, i, k), coverage, tuple(faults))
+        for i, c in enumerate(conditions)
+        for k in numbers
+    ]
+    results: list[TrialResult] = []
+    show = progress and sys.stderr.isatty()
+    if jobs <= 1 or len(work) == 1:
+        for n, job in enumerate(work, 1):
+            results.append(run_trial(job))
+            _progress(show, n, len(work))
+    else:
+        import multiprocessing
+
+        with ProcessPoolExecutor(
+            max_workers=jobs, mp_context=multiprocessing.get_context("fork")
+        ) as pool:
+            for n, result in enumerate(pool.map(run_trial, work, chunksize=1), 1):
+                results.append(result)
+                _progress(show, n, len(work))
+    if show:
+        sys.stderr.write("\n")
+    for result in results:
+        conditions[result.condition].results.append(result)
+    return conditions
+
+
+def _progress(show: bool, done: int, total: int) -> None:
+    if show:
+        width = 30
+        filled = round(width * done / total)
+        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} trials")
+        sys.stderr.flush()
+
+
+def table(conditions: list[Condition], trials: int) -> str:
+    """The sweep as a table: one line per condition."""
+    header = (
+        f"{'condition':<32} {'S':>14} {'f':>14} {'U':>14} {'silent':>6} "
+        f"{'err eta/xi mm':>14} {'cycle s':>7}"
+    )
+    lines = [header]
+    for c in conditions:
+        s = c.summary()
+        name = ", ".join(f"{k}={v}" for k, v in c.vary.items()) or "(the cell as it is)"
+        cells = []
+        for o in OUTCOMES:
+            lo, hi = s["ci95"][o]
+            cells.append(f"{s['counts'][o]:>3} [{lo * 100:3.0f}-{hi * 100:3.0f}%]")
+        err = s["grasp_error_mm"]
+        err_text = (
+            f"{err['eta']['mean']:+.1f}/{err['xi']['mean']:+.1f}"
+            if err["eta"]["mean"] is not None
+            else "-"
+        )
+        cycle = s["cycle_time_s"]["mean"]
+        lines.append(
+            f"{name[:32]:<32} {cells[0]:>14} {cells[1]:>14} {cells[2]:>14} "
+            f"{s['silent_failures']:>6} {err_text:>14} "
+            f"{(f'{cycle:.2f}' if cycle else '-'):>7}"
+        )
+        for crash in s["crashed"]:
+            lines.append(
+                f"  trial {crash['trial']} (seed {crash['seed']}) crashed: {crash['error']}"
+            )
+    lines.append(f"{trials} trials per condition; S/f/U counts with 95 % Wilson intervals")
+    return "\n".join(lines)

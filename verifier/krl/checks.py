@@ -1,0 +1,746 @@
+"""Static checks of a KRL tree, beside the syntax: what a KR C1 would refuse, or run wrongly.
+
+Entry point: `check_tree(tree, profile) -> list[Finding]`. One pass per module resolves every
+name against its scopes (routine, module data list, the tree's globals, the profile's system
+variables), and a set of small rules looks at interrupts, labels, types and the advance run. Each
+rule says in its finding why; rules whose answer is a guess (a condition that may already be TRUE,
+a WAIT FOR that may never end) are warnings.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field, fields
+
+from krlgen.model.diagnostics import Finding
+from verifier.krl import ast
+from verifier.krl.program_tree import KrlModule, ProgramTree
+from verifier.krl.system_vars import STANDARD_GLOBALS, SYSTEM_ROUTINES, SYSTEM_TYPES, system_var
+
+NAME_MAX = 24
+DECLARED_INTERRUPTS_MAX = 32
+ACTIVE_INTERRUPTS_MAX = 16
+SIMPLE_TYPES = {"INT", "REAL", "BOOL", "CHAR"}
+FRAME_MEMBERS = {
+    "X": "REAL",
+    "Y": "REAL",
+    "Z": "REAL",
+    "A": "REAL",
+    "B": "REAL",
+    "C": "REAL",
+    "S": "INT",
+    "T": "INT",
+}
+GEOMETRIC_TYPES = {"FRAME", "POS", "E6POS", "E3POS"}
+# Statements that stop the advance run (krl-reference 6.2).
+ADVANCE_STOPS = (ast.WaitFor, ast.WaitSec, ast.Halt, ast.Pulse)
+# Features the KR C1 does not have (krl-reference 12), by AST shape.
+SPLINE_MOTIONS = {"SPTP", "SLIN", "SCIRC", "SLIN_REL", "SPTP_REL", "SCIRC_REL"}
+
+
+def user_interrupt_problem(number: int, handler: str, profile: str) -> str | None:
+    """Why `number` may not be declared by a user program, or None."""
+    if number == 3:
+        return (
+            None
+            if handler.upper() == "IR_STOPM"
+            else ("interrupt 3 is the system's ($STOPMESS, IR_STOPM)")
+        )
+    if not 1 <= number <= 128:
+        return f"interrupt {number} is outside 1..128"
+    if 40 <= number <= 80:
+        return f"interrupt {number} lies in 40..80, which the controller reserves"
+    if number == 19 and profile == "krc4":
+        return "interrupt 19 is taken by the brake test on KSS 8"
+    return None
+
+
+@dataclass
+class Symbol:
+    name: str
+    type_name: str
+    dims: int = 0
+    kind: str = "local"  # local, param, data, global, signal, import, system
+    node: ast.Node | None = None
+
+
+@dataclass
+class Scope:
+    symbols: dict[str, Symbol] = field(default_factory=dict)
+
+
+def children(node: ast.Node) -> Iterator[ast.Node]:
+    """The nodes directly inside `node`, in field order."""
+    for f in fields(node):
+        value = getattr(node, f.name)
+        if isinstance(value, ast.Node):
+            yield value
+        elif isinstance(value, tuple):
+            for item in value:
+                if isinstance(item, ast.Node):
+                    yield item
+
+
+def walk(node: ast.Node) -> Iterator[ast.Node]:
+    yield node
+    for child in children(node):
+        yield from walk(child)
+
+
+def statements(body: tuple[ast.Statement, ...]) -> Iterator[ast.Statement]:
+    """Every statement of a body, nested ones included, in order."""
+    for stmt in body:
+        yield stmt
+        for child in children(stmt):
+            if isinstance(child, ast.Statement):
+                yield from statements((child,))
+            elif isinstance(child, ast.Case):
+                yield from statements(child.body)
+
+
+def root_name(expr: ast.Expr) -> str | None:
+    while isinstance(expr, (ast.Member, ast.Index)):
+        expr = expr.value
+    return expr.name if isinstance(expr, ast.Name) else None
+
+
+class ModuleChecker:
+    """The checks of one module against the tree it belongs to."""
+
+    def __init__(self, tree: ProgramTree, module: KrlModule, profile: str, context: TreeContext):
+        self.tree = tree
+        self.module = module
+        self.profile = profile
+        self.globals = context.globals
+        self.tree_routines = context.routines
+        self.handlers = context.handlers
+        self.types = context.types
+        self.findings: list[Finding] = []
+        self.file = module.code.file if module.code else ""
+        self.data = Scope()
+        self.local_routines = {r.name.upper(): r for r in module.routines}
+
+    # ------------------------------------------------------------------ reporting
+
+    def report(
+        self, node: ast.Node, message: str, severity: str = "error", file: str | None = None
+    ):
+        self.findings.append(
+            Finding(file or self.file, node.line, node.column, message, severity=severity)
+        )
+
+    # ------------------------------------------------------------------ declarations
+
+    def declare(self, scope: Scope, name: str, symbol: Symbol, file: str) -> None:
+        key = name.upper()
+        if len(name) > NAME_MAX:
+            self.report(
+                symbol.node,
+                f"{name} has {len(name)} characters, KRL allows at most {NAME_MAX}",
+                file=file,
+            )
+        if key in scope.symbols:
+            first = scope.symbols[key].node
+            where = f" (first in line {first.line})" if first is not None else ""
+            self.report(symbol.node, f"{name} is declared twice{where}", file=file)
+            return
+        scope.symbols[key] = symbol
+
+    def declare_items(self, scope: Scope, decls, file: str, kind: str) -> None:
+        for decl in decls:
+            if isinstance(decl, ast.VarDecl):
+                self.check_type_known(decl.type_name, decl, file)
+                for item in decl.items:
+                    dims = len(item.dims) if item.dims else 0
+                    self.declare(
+                        scope,
+                        item.name,
+                        Symbol(item.name, decl.type_name.upper(), dims, kind, item),
+                        file,
+                    )
+            elif isinstance(decl, ast.SignalDecl):
+                sig_type = "INT" if decl.end is not None else "BOOL"
+                self.declare(scope, decl.name, Symbol(decl.name, sig_type, 0, "signal", decl), file)
+            elif isinstance(decl, ast.ImportDecl):
+                self.declare(
+                    scope,
+                    decl.name,
+                    Symbol(decl.name, decl.type_name.upper(), len(decl.dims or ()), "import", decl),
+                    file,
+                )
+
+    def check_type_known(self, type_name: str, node: ast.Node, file: str) -> None:
+        upper = type_name.upper()
+        if upper in SYSTEM_TYPES or upper in self.types:
+            return
+        self.report(node, f"unknown type {type_name}", file=file)
+
+    # ------------------------------------------------------------------ the module
+
+    def run(self) -> list[Finding]:
+        module = self.module
+        if module.data is not None and module.datalist is not None:
+            dat = module.datalist
+            self.declare_items(self.data, dat.items, module.data.file, "data")
+            if module.code is not None and dat.name.upper() != module.name.upper():
+                self.report(
+                    dat,
+                    f"DEFDAT {dat.name} does not match its module {module.name} "
+                    f"({module.name}.src)",
+                    file=module.data.file,
+                )
+            self.check_expressions_in(dat.items, [self.data], module.data.file)
+        if module.code is None:
+            return self.findings
+        routines = module.routines
+        if routines and routines[0].name.upper() != module.name.upper():
+            self.report(
+                routines[0],
+                f"the first routine {routines[0].name} must be called like its file, {module.name}",
+            )
+        for routine in routines:
+            if routine.is_global and self.profile == "krc1":
+                self.report(routine, "GLOBAL DEF/DEFFCT does not exist on profile krc1")
+            self.check_routine(routine)
+        self.check_interrupt_counts(routines)
+        return self.findings
+
+    def check_routine(self, routine: ast.Routine) -> None:
+        if len(routine.name) > NAME_MAX:
+            self.report(
+                routine,
+                f"{routine.name} has {len(routine.name)} characters, KRL allows at most {NAME_MAX}",
+            )
+        scope = Scope()
+        params = {p.name.upper() for p in routine.params}
+        for p in routine.params:
+            scope.symbols[p.name.upper()] = Symbol(p.name, "?", 1 if p.is_array else 0, "param", p)
+        typed_params: set[str] = set()
+        for decl in routine.declarations:
+            if isinstance(decl, ast.VarDecl):
+                self.check_type_known(decl.type_name, decl, self.file)
+                for item in decl.items:
+                    key = item.name.upper()
+                    if key in params and key not in typed_params:
+                        typed_params.add(key)
+                        scope.symbols[key].type_name = decl.type_name.upper()
+                        continue
+                    dims = len(item.dims) if item.dims else 0
+                    self.declare(
+                        scope,
+                        item.name,
+                        Symbol(item.name, decl.type_name.upper(), dims, "local", item),
+                        self.file,
+                    )
+            else:
+                self.declare_items(scope, (decl,), self.file, "local")
+        for p in routine.params:
+            if p.name.upper() not in typed_params:
+                self.report(
+                    p,
+                    f"the parameter {p.name} has no type: declare it in {routine.name}'s "
+                    "declaration section",
+                )
+        scopes = [scope, self.data]
+        self.check_expressions_in(routine.body, scopes, self.file)
+        self.check_statements(routine, scopes)
+        self.check_resume_structure(routine)
+        self.check_labels(routine)
+
+    # ------------------------------------------------------------------ names and types
+
+    def lookup(self, name: str, scopes: list[Scope]) -> Symbol | None:
+        key = name.upper()
+        for scope in (*scopes, self.globals):
+            if key in scope.symbols:
+                return scope.symbols[key]
+        var = system_var(key)
+        if var is not None:
+            return Symbol(var.name, var.type, len(var.dims.get(self.profile, ())), "system")
+        return None
+
+    def check_name(self, node: ast.Name, scopes: list[Scope], file: str) -> None:
+        name = node.name
+        if self.lookup(name, scopes) is not None or name.upper() in STANDARD_GLOBALS:
+            var = system_var(name)
+            if var is not None and not var.exists_on(self.profile):
+                self.report(
+                    node,
+                    f"{name.upper()} does not exist on profile {self.profile} "
+                    f"(from {var.since} on)",
+                    file=file,
+                )
+            return
+        if name.startswith("$"):
+            self.report(node, f"{name} is no system variable of profile {self.profile}", file=file)
+        else:
+            self.report(node, f"{name} is not declared", file=file)
+
+    def routine_known(self, name: str) -> str | None:
+        """None if a routine called `name` can be called here, else why not."""
+        key = name.upper()
+        if key in self.local_routines or key in self.tree_routines:
+            return None
+        since = SYSTEM_ROUTINES.get(key)
+        if since is not None:
+            if since == "krc4" and self.profile != "krc4":
+                return f"{name} is a KSS 8 function; profile {self.profile} does not have it"
+            return None
+        return f"{name} is neither a routine of this module nor declared with EXT"
+
+    def check_expressions_in(self, items, scopes: list[Scope], file: str) -> None:
+        for item in items:
+            for node in walk(item):
+                if isinstance(node, ast.Name):
+                    self.check_name(node, scopes, file)
+                elif isinstance(node, ast.Call):
+                    problem = self.routine_known(node.name)
+                    if problem:
+                        self.report(node, problem, file=file)
+                elif isinstance(node, ast.BinaryOp):
+                    self.check_operands(node, scopes, file)
+            if isinstance(item, ast.For) and self.lookup(item.variable, scopes) is None:
+                self.report(item, f"the loop variable {item.variable} is not declared", file=file)
+
+    def type_of(self, expr: ast.Expr, scopes: list[Scope]) -> str | None:
+        """The type of `expr` where it is obvious, else None."""
+        if isinstance(expr, ast.IntLiteral):
+            return "INT"
+        if isinstance(expr, ast.RealLiteral):
+            return "REAL"
+        if isinstance(expr, ast.BoolLiteral):
+            return "BOOL"
+        if isinstance(expr, ast.StringLiteral):
+            return "STRING"
+        if isinstance(expr, ast.Name):
+            sym = self.lookup(expr.name, scopes)
+            if sym is not None and sym.dims == 0 and sym.type_name in SIMPLE_TYPES:
+                return sym.type_name
+            return None
+        if isinstance(expr, ast.Index) and isinstance(expr.value, ast.Name):
+            sym = self.lookup(expr.value.name, scopes)
+            if sym is not None and sym.dims == len(expr.indices) and sym.type_name in SIMPLE_TYPES:
+                return sym.type_name
+            return None
+        if isinstance(expr, ast.Member) and isinstance(expr.value, ast.Name):
+            sym = self.lookup(expr.value.name, scopes)
+            if sym is not None and sym.dims == 0 and sym.type_name in GEOMETRIC_TYPES:
+                return FRAME_MEMBERS.get(expr.member.upper())
+            return None
+        if isinstance(expr, ast.UnaryOp):
+            inner = self.type_of(expr.operand, scopes)
+            return "BOOL" if expr.op.upper() == "NOT" else inner
+        if isinstance(expr, ast.BinaryOp):
+            op = expr.op.upper()
+            if op in ("==", "<>", "<", "<=", ">", ">=", "AND", "OR", "EXOR"):
+                return "BOOL"
+            if op in ("+", "-", "*", "/"):
+                left, right = self.type_of(expr.left, scopes), self.type_of(expr.right, scopes)
+                if left in ("INT", "REAL") and right in ("INT", "REAL"):
+                    return "REAL" if "REAL" in (left, right) else "INT"
+        return None
+
+    def check_operands(self, node: ast.BinaryOp, scopes: list[Scope], file: str) -> None:
+        op = node.op.upper()
+        left, right = self.type_of(node.left, scopes), self.type_of(node.right, scopes)
+        if op in ("AND", "OR", "EXOR"):
+            for side in (left, right):
+                if side is not None and side != "BOOL":
+                    hint = ""
+                    if any(
+                        isinstance(s, ast.BinaryOp) and s.op in ("==", "<>", "<", "<=", ">", ">=")
+                        for s in (node.left, node.right)
+                    ) or side in ("INT", "REAL"):
+                        hint = (
+                            " (comparisons bind weaker than AND/OR in KRL: put them in parentheses)"
+                        )
+                    self.report(node, f"{op} needs BOOL operands, not {side}{hint}", file=file)
+                    return
+        elif op in ("+", "-", "*", "/"):
+            for side in (left, right):
+                if side in ("BOOL", "STRING"):
+                    self.report(node, f"'{op}' cannot take a {side} operand", file=file)
+                    return
+
+    def check_assignment_types(self, stmt: ast.Assign, scopes: list[Scope]) -> None:
+        target = self.type_of(stmt.target, scopes)
+        value = self.type_of(stmt.value, scopes)
+        if target is None or value is None:
+            return
+        numbers = {"INT", "REAL"}
+        ok = (
+            target == value
+            or (target in numbers and value in numbers)
+            or (target == "CHAR" and value == "INT")
+        )
+        if not ok:
+            self.report(
+                stmt, f"a {value} value cannot be assigned to {target} {root_name(stmt.target)}"
+            )
+
+    def check_condition(self, node: ast.Node, condition: ast.Expr, scopes: list[Scope], what: str):
+        kind = self.type_of(condition, scopes)
+        if kind is not None and kind != "BOOL":
+            self.report(node, f"the condition of {what} must be BOOL, not {kind}")
+
+    # ------------------------------------------------------------------ statements
+
+    def check_statements(self, routine: ast.Routine, scopes: list[Scope]) -> None:
+        is_handler = routine.name.upper() in self.handlers
+        known: dict[str, bool] = {}  # values assigned by constant before an INTERRUPT ON
+        declared: dict[int, ast.InterruptDecl] = {}
+        for stmt in statements(routine.body):
+            if isinstance(stmt, ast.Assign):
+                target = root_name(stmt.target)
+                var = system_var(target) if target else None
+                if var is not None and var.read_only:
+                    self.report(stmt, f"{target.upper()} is read-only: the controller writes it")
+                self.check_assignment_types(stmt, scopes)
+                if isinstance(stmt.value, ast.BoolLiteral):
+                    known[_key(stmt.target)] = stmt.value.value
+            elif isinstance(stmt, ast.If):
+                self.check_condition(stmt, stmt.condition, scopes, "IF")
+            elif isinstance(stmt, ast.While):
+                self.check_condition(stmt, stmt.condition, scopes, "WHILE")
+            elif isinstance(stmt, ast.Repeat):
+                self.check_condition(stmt, stmt.condition, scopes, "UNTIL")
+            elif isinstance(stmt, ast.WaitFor):
+                self.check_condition(stmt, stmt.condition, scopes, "WAIT FOR")
+                self.check_wait_for(stmt, scopes)
+            elif isinstance(stmt, (ast.Brake, ast.Resume)) and not is_handler:
+                word = "BRAKE" if isinstance(stmt, ast.Brake) else "RESUME"
+                self.report(
+                    stmt,
+                    f"{word} is only allowed in an interrupt handler; {routine.name} is not one",
+                )
+            elif isinstance(stmt, ast.Brake) and stmt.mode == "FF" and self.profile != "krc4":
+                self.report(stmt, f"BRAKE FF does not exist on profile {self.profile}")
+            elif isinstance(stmt, ast.Motion):
+                self.check_motion(stmt)
+            elif (
+                isinstance(stmt, ast.Trigger)
+                and stmt.reference.upper() == "PATH"
+                and self.profile == "krc1"
+            ):
+                self.report(stmt, "TRIGGER WHEN PATH does not exist on profile krc1")
+            elif isinstance(stmt, ast.InterruptDecl):
+                self.check_interrupt_decl(routine, stmt, scopes)
+                number = ast.literal_int(stmt.number)
+                if number is not None:
+                    declared[number] = stmt
+            elif isinstance(stmt, ast.InterruptSwitch) and stmt.action.upper() == "ON":
+                number = ast.literal_int(stmt.number)
+                decl = declared.get(number) if number is not None else None
+                if decl is not None and _evaluate(decl.condition, known) is True:
+                    self.report(
+                        stmt,
+                        f"interrupt {number} is switched on while its condition is "
+                        "already TRUE: it fires only after the condition went FALSE and "
+                        "TRUE again",
+                        severity="warning",
+                    )
+
+    def check_motion(self, stmt: ast.Motion) -> None:
+        if self.profile == "krc1" and (
+            stmt.kind.upper() in SPLINE_MOTIONS or stmt.with_assignments
+        ):
+            self.report(stmt, f"{stmt.kind.upper()} (spline motion) does not exist on profile krc1")
+
+    def check_wait_for(self, stmt: ast.WaitFor, scopes: list[Scope]) -> None:
+        condition = stmt.condition
+        if isinstance(condition, ast.BoolLiteral):
+            if not condition.value:
+                self.report(stmt, "WAIT FOR FALSE never ends", severity="warning")
+            return
+        names = [n for n in walk(condition) if isinstance(n, ast.Name)]
+        calls = [n for n in walk(condition) if isinstance(n, ast.Call)]
+        changeable = calls or any(
+            (sym := self.lookup(n.name, scopes)) is None or sym.kind != "local" for n in names
+        )
+        if not changeable:
+            self.report(
+                stmt,
+                "WAIT FOR on local variables only: nothing can change them while the program waits",
+                severity="warning",
+            )
+
+    def check_interrupt_decl(self, routine: ast.Routine, stmt: ast.InterruptDecl, scopes) -> None:
+        number = ast.literal_int(stmt.number)
+        if number is not None:
+            problem = user_interrupt_problem(number, stmt.handler.name, self.profile)
+            if problem:
+                self.report(stmt, problem)
+        self.check_condition(stmt, stmt.condition, scopes, f"interrupt {number or ''}".strip())
+
+    def check_resume_structure(self, routine: ast.Routine) -> None:
+        """RESUME returns to the declaring routine: while such an interrupt is on, the advance
+        run must never stand in that routine (krl-reference 7.8). Follows the routine's
+        statements in order, tracking which interrupts with a RESUME handler are on."""
+        resuming: dict[int, ast.Routine] = {}
+        active: set[int] = set()
+        for stmt in statements(routine.body):
+            if isinstance(stmt, ast.InterruptDecl):
+                number = ast.literal_int(stmt.number)
+                handler = self.local_routines.get(stmt.handler.name.upper())
+                if (
+                    number is not None
+                    and handler is not None
+                    and any(isinstance(s, ast.Resume) for s in statements(handler.body))
+                ):
+                    resuming[number] = handler
+            elif isinstance(stmt, ast.InterruptSwitch) and stmt.action.upper() in ("ON", "OFF"):
+                number = ast.literal_int(stmt.number)
+                targets = set(resuming) if stmt.number is None else {number} & set(resuming)
+                active = active | targets if stmt.action.upper() == "ON" else active - targets
+            elif not active:
+                continue
+            elif isinstance(stmt, ast.Motion):
+                number = min(active)
+                self.report(
+                    stmt,
+                    f"a motion in {routine.name} while interrupt {number} is on, whose "
+                    f"handler {resuming[number].name} ends with RESUME: the advance run may "
+                    "be here when RESUME comes; move the motion into a subprogram that ends "
+                    "with an advance-run stop (WAIT FOR TRUE)",
+                )
+            elif isinstance(stmt, ast.CallStatement):
+                callee = self.local_routines.get(stmt.call.name.upper())
+                if (
+                    callee is not None
+                    and _has_motion(callee)
+                    and not _ends_with_advance_stop(callee)
+                ):
+                    handler = resuming[min(active)]
+                    self.report(
+                        stmt,
+                        f"{callee.name} moves the robot but does not end with an "
+                        f"advance-run stop: when {handler.name} says RESUME the advance run "
+                        f"may be back in {routine.name} already (end {callee.name} with "
+                        "WAIT FOR TRUE)",
+                    )
+
+    def check_interrupt_counts(self, routines: tuple[ast.Routine, ...]) -> None:
+        numbers = {}
+        for routine in routines:
+            for stmt in statements(routine.body):
+                if isinstance(stmt, ast.InterruptDecl):
+                    number = ast.literal_int(stmt.number)
+                    if number is not None:
+                        numbers.setdefault(number, stmt)
+        if len(numbers) > DECLARED_INTERRUPTS_MAX:
+            extra = sorted(numbers)[DECLARED_INTERRUPTS_MAX]
+            self.report(
+                numbers[extra],
+                f"{len(numbers)} interrupts are declared in {self.module.name}; "
+                f"the controller allows {DECLARED_INTERRUPTS_MAX}",
+            )
+
+    # ------------------------------------------------------------------ labels
+
+    def check_labels(self, routine: ast.Routine) -> None:
+        labels: dict[str, tuple[ast.Label, tuple[int, ...]]] = {}
+        gotos: list[tuple[ast.Goto, tuple[int, ...]]] = []
+
+        def visit(body, path: tuple[int, ...]) -> None:
+            for stmt in body:
+                if isinstance(stmt, ast.Label):
+                    key = stmt.name.upper()
+                    if key in labels:
+                        self.report(
+                            stmt,
+                            f"the label {stmt.name} is defined twice (first in line "
+                            f"{labels[key][0].line})",
+                        )
+                    else:
+                        labels[key] = (stmt, path)
+                elif isinstance(stmt, ast.Goto):
+                    gotos.append((stmt, path))
+                for child in children(stmt):
+                    if isinstance(child, ast.Case):
+                        visit(child.body, (*path, id(child)))
+                blocks = [
+                    getattr(stmt, f)
+                    for f in ("body", "orelse", "default")
+                    if isinstance(getattr(stmt, f, None), tuple)
+                ]
+                for block in blocks:
+                    visit(block, (*path, id(block)))
+
+        visit(routine.body, ())
+        for goto, path in gotos:
+            target = labels.get(goto.label.upper())
+            if target is None:
+                self.report(goto, f"GOTO {goto.label}: no such label in {routine.name}")
+            elif target[1] != path[: len(target[1])]:
+                self.report(
+                    goto,
+                    f"GOTO {goto.label} jumps into a block (the label is in line "
+                    f"{target[0].line}, inside an IF, loop or SWITCH the GOTO is not in)",
+                )
+
+
+def _key(expr: ast.Expr) -> str:
+    """A text key for a simple lvalue (`$FLAG[1]`, `DONE`), for remembering constant values."""
+    if isinstance(expr, ast.Name):
+        return expr.name.upper()
+    if isinstance(expr, ast.Index) and isinstance(expr.value, ast.Name):
+        parts = [str(ast.literal_int(i)) for i in expr.indices]
+        return f"{expr.value.name.upper()}[{','.join(parts)}]"
+    return "?"
+
+
+def _evaluate(expr: ast.Expr, known: dict[str, bool]) -> bool | None:
+    """The value of a BOOL condition from constants and values assigned just before, or None."""
+    if isinstance(expr, ast.BoolLiteral):
+        return expr.value
+    if isinstance(expr, (ast.Name, ast.Index)):
+        return known.get(_key(expr))
+    if isinstance(expr, ast.UnaryOp) and expr.op.upper() == "NOT":
+        inner = _evaluate(expr.operand, known)
+        return None if inner is None else not inner
+    if isinstance(expr, ast.BinaryOp) and expr.op in ("==", "<>"):
+        left, right = _evaluate(expr.left, known), _evaluate(expr.right, known)
+        if left is None or right is None:
+            return None
+        return (left == right) if expr.op == "==" else (left != right)
+    if isinstance(expr, ast.BinaryOp) and expr.op.upper() in ("AND", "OR"):
+        left, right = _evaluate(expr.left, known), _evaluate(expr.right, known)
+        if expr.op.upper() == "AND":
+            return False if False in (left, right) else (True if left and right else None)
+        return (
+            True if True in (left, right) else (False if left is False and right is False else None)
+        )
+    return None
+
+
+def _has_motion(routine: ast.Routine) -> bool:
+    return any(isinstance(s, ast.Motion) for s in statements(routine.body))
+
+
+def _ends_with_advance_stop(routine: ast.Routine) -> bool:
+    """Whether an advance-run stop follows the last motion of `routine` at its top level."""
+    seen_stop = False
+    for stmt in routine.body:
+        if isinstance(stmt, ast.Motion) or any(
+            isinstance(s, ast.Motion) for s in statements((stmt,))
+        ):
+            seen_stop = False
+        if isinstance(stmt, ADVANCE_STOPS):
+            seen_stop = True
+    return seen_stop
+
+
+@dataclass
+class TreeContext:
+    """What every module of a tree may refer to: globals, routines, handlers and types."""
+
+    globals: Scope
+    routines: dict[str, ast.Routine | ast.ExtDecl]
+    handlers: set[str]
+    types: set[str]
+
+
+# Types of the standard $CONFIG.DAT that a backup without that file still uses.
+CONFIG_TYPES = {"PDAT", "LDAT", "FDAT", "ODAT", "BAS_COMMAND"}
+
+
+def tree_context(tree: ProgramTree) -> TreeContext:
+    """Collect, in one pass over the tree, what all its modules share."""
+    scope = Scope()
+    routines: dict[str, ast.Routine | ast.ExtDecl] = {}
+    handlers: set[str] = set()
+    types = set(CONFIG_TYPES)
+    for module in tree.modules:
+        dat = module.datalist
+        if dat is not None:
+            system_list = dat.name.upper().startswith("$")
+            for decl in dat.items:
+                if isinstance(decl, (ast.StrucDecl, ast.EnumDecl)):
+                    types.add(decl.name.upper())
+                if isinstance(decl, ast.ExtDecl):
+                    routines.setdefault(decl.name.upper(), decl)
+                if not (system_list or getattr(decl, "is_global", False)):
+                    continue
+                names = (
+                    [i.name for i in decl.items]
+                    if isinstance(decl, ast.VarDecl)
+                    else [decl.name]
+                    if isinstance(decl, (ast.SignalDecl, ast.ImportDecl))
+                    else []
+                )
+                type_name = getattr(decl, "type_name", "BOOL")
+                for name in names:
+                    scope.symbols.setdefault(
+                        name.upper(), Symbol(name, type_name.upper(), 0, "global", decl)
+                    )
+        for i, routine in enumerate(module.routines):
+            if i == 0 or routine.is_global:
+                routines.setdefault(routine.name.upper(), routine)
+            for decl in routine.declarations:
+                if isinstance(decl, ast.ExtDecl):
+                    routines.setdefault(decl.name.upper(), decl)
+                elif isinstance(decl, (ast.StrucDecl, ast.EnumDecl)):
+                    types.add(decl.name.upper())
+            for stmt in statements(routine.body):
+                if isinstance(stmt, ast.InterruptDecl):
+                    handlers.add(stmt.handler.name.upper())
+    return TreeContext(scope, routines, handlers, types)
+
+
+def check_tree(tree: ProgramTree, profile: str = "krc1") -> list[Finding]:
+    """Every static finding of the modules of `tree`, in file and line order."""
+    context = tree_context(tree)
+    findings: list[Finding] = []
+    for module in tree.modules:
+        findings += ModuleChecker(tree, module, profile, context).run()
+    findings += check_ext_declarations(tree)
+    return sorted(findings, key=lambda f: (f.file, f.line, f.col))
+
+
+def check_ext_declarations(tree: ProgramTree) -> list[Finding]:
+    """An EXT declaration must agree with the routine it declares, where the tree has it."""
+    findings = []
+    for module in tree.modules:
+        decls = [(d, module.data.file) for d in (module.datalist.items if module.datalist else ())]
+        for routine in module.routines:
+            decls += [(d, module.code.file) for d in routine.declarations]
+        for decl, file in decls:
+            if not isinstance(decl, ast.ExtDecl) or decl.keyword.upper() not in ("EXT", "EXTFCT"):
+                continue
+            target = tree.module(decl.name)
+            if target is None or not target.routines:
+                continue
+            routine = target.routines[0]
+            problem = _signature_problem(decl, routine)
+            if problem:
+                findings.append(
+                    Finding(
+                        file,
+                        decl.line,
+                        decl.column,
+                        f"EXT {decl.name} does not match its DEF in {target.code.file}: {problem}",
+                    )
+                )
+    return findings
+
+
+def _signature_problem(decl: ast.ExtDecl, routine: ast.Routine) -> str | None:
+    if (decl.keyword.upper() == "EXTFCT") != (routine.return_type is not None):
+        return "one is a function, the other a subprogram"
+    if len(decl.params) != len(routine.params):
+        declared, defined = len(decl.params), len(routine.params)
+        return f"{declared} parameter{'s' * (declared != 1)} declared, {defined} defined"
+    types = {}
+    for d in routine.declarations:
+        if isinstance(d, ast.VarDecl):
+            for item in d.items:
+                types.setdefault(item.name.upper(), d.type_name.upper())
+    for n, (ext, param) in enumerate(zip(decl.params, routine.params), 1):
+        defined = types.get(param.name.upper())
+        if defined is not None and ext.type_name.upper() != defined:
+            return f"parameter {n} is {ext.type_name.upper()} here, {defined} in the DEF"
+        ext_mode = (ext.mode or "OUT").upper()
+        def_mode = (param.mode or "OUT").upper()
+        if ext_mode != def_mode:
+            return f"parameter {n} is :{ext_mode} here, :{def_mode} in the DEF"
+    return None

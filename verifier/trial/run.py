@@ -1,0 +1,160 @@
+"""`krlgen run`: load a program with the files of its folder, drive its inputs, report the run.
+
+A stimulus file is a YAML list of `{at: SECONDS, input: N, value: true|false}`. The report is the
+JSON object of the README (status, error, time_s, globals, events, trace) or its human form.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from krlgen.model.diagnostics import Finding, InputError
+from krlgen.model.yaml_source import line_of, load_yaml
+from verifier.controller.kinematics import start_axes
+from verifier.controller.krc import HOME, Controller, RunResult
+from verifier.krl.program_tree import KRL_SUFFIXES, load_tree
+
+
+@dataclass(frozen=True)
+class Stimulus:
+    at_s: float
+    input: int
+    value: bool
+
+
+def load_stimulus(path: Path) -> list[Stimulus]:
+    """The input changes of a stimulus file; InputError with file and line for a bad entry."""
+    name = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError([Finding(name, 1, 1, f"cannot be read: {exc}")]) from None
+    data, lines = load_yaml(text, name)
+    if data is None:
+        return []
+    if not isinstance(data, list):
+        raise InputError([Finding(name, 1, 1, "must be a list of {at, input, value} entries")])
+    out = []
+    for n, entry in enumerate(data):
+        where = line_of(lines, (n,))
+        if not isinstance(entry, dict) or set(entry) != {"at", "input", "value"}:
+            raise InputError(
+                [
+                    Finding(
+                        name, *where, "each entry needs exactly the keys at, input, value", f"[{n}]"
+                    )
+                ]
+            )
+        at, index, value = entry["at"], entry["input"], entry["value"]
+        if isinstance(at, bool) or not isinstance(at, (int, float)) or at < 0:
+            raise InputError(
+                [
+                    Finding(
+                        name,
+                        *line_of(lines, (n, "at")),
+                        f"must be a time in s, 0 or more, got {at!r}",
+                        f"[{n}].at",
+                    )
+                ]
+            )
+        if isinstance(index, bool) or not isinstance(index, int) or index < 1:
+            raise InputError(
+                [
+                    Finding(
+                        name,
+                        *line_of(lines, (n, "input")),
+                        f"must be an input number ($IN[N]), got {index!r}",
+                        f"[{n}].input",
+                    )
+                ]
+            )
+        if not isinstance(value, bool):
+            raise InputError(
+                [
+                    Finding(
+                        name,
+                        *line_of(lines, (n, "value")),
+                        f"must be true or false, got {value!r}",
+                        f"[{n}].value",
+                    )
+                ]
+            )
+        out.append(Stimulus(float(at), index, value))
+    return out
+
+
+def parse_argument(text: str):
+    """A value for the program's parameters: an INT, a REAL, TRUE or FALSE."""
+    upper = text.strip().upper()
+    if upper in ("TRUE", "FALSE"):
+        return upper == "TRUE"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{text!r} is no INT, REAL or BOOL value") from None
+
+
+def run_program(
+    program: Path,
+    args: tuple = (),
+    stimulus: list[Stimulus] = (),
+    until_s: float = 60.0,
+    trace: bool = False,
+    axes: tuple = HOME,
+    profile: str = "krc1",
+    cell=None,
+) -> tuple[Controller, RunResult]:
+    """Run the main routine of `program` with the other files of its folder loaded; with a
+    cell, from its start pose and with its barriers seeing the ideal cable (verifier.cell.ideal_cell)."""
+    from verifier.cell.ideal_cell import IdealCell
+    from verifier.krl import ast
+
+    folder = [
+        p
+        for p in sorted(program.parent.iterdir())
+        if p.is_file() and p.suffix.lower() in KRL_SUFFIXES
+    ]
+    tree = load_tree(folder if program in folder else [*folder, program])
+    if tree.syntax_errors:
+        raise InputError([Finding(e.file, e.line, e.column, e.message) for e in tree.syntax_errors])
+    if cell is not None:
+        axes = start_axes(cell)
+    controller = Controller(tree, profile=profile, axes=axes, trace=trace)
+    if cell is not None:
+        controller.tick_hooks.append(IdealCell(cell))
+    for s in stimulus:
+        controller.set_input(s.input, s.value, s.at_s)
+    literals = []
+    for value in args:
+        if isinstance(value, bool):
+            literals.append(ast.BoolLiteral(value=value, line=1, column=1))
+        elif isinstance(value, int):
+            literals.append(ast.IntLiteral(value=value, text=str(value), line=1, column=1))
+        else:
+            literals.append(ast.RealLiteral(value=float(value), text=repr(value), line=1, column=1))
+    result = controller.run(program.stem, tuple(literals), until_s)
+    return controller, result
+
+
+def report(controller: Controller, result: RunResult, with_trace: bool) -> dict:
+    """The JSON object of `krlgen run --json`."""
+    error = None
+    if result.error is not None:
+        error = {"message": result.error.text, "file": result.error.file, "line": result.error.line}
+        if result.error.number:
+            error["number"] = result.error.number
+    out = {
+        "status": result.status,
+        "error": error,
+        "time_s": result.time_s,
+        "globals": controller.data_lists(),
+        "events": result.events,
+    }
+    if with_trace:
+        out["trace"] = result.trace
+    return out

@@ -1,0 +1,234 @@
+"""`krlgen verify`: the files of a built controller tree, run against the physical cell.
+
+One trial: load the tree's program folder, start the controller at the cell's start pose, attach
+the PyBullet cell drawn by the seed, call the skill with the cell's v_S and v_F, and judge the
+cell when the program has ended (verifier.trial.verdict).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from krlgen.generate.output import COMMIT_DIR, MANIFEST, interrupted_commit, read_manifest, sha256
+from krlgen.generate.render import PROGRAM_DIR
+from krlgen.model.cell import Cell, load_cell
+from krlgen.model.diagnostics import Finding, InputError
+from verifier.controller.krc import Controller
+from verifier.krl import ast
+from verifier.krl.program_tree import KRL_SUFFIXES, ProgramTree, load_tree
+from verifier.trial.verdict import Verdict, verdict_of
+
+if TYPE_CHECKING:  # matplotlib and the renderer only load for --report
+    from verifier.trial.report import TrialRecorder
+
+
+def locate(krc: Path, cell_file: str | None) -> tuple[Cell, Path, list[str]]:
+    """The cell, the program folder and notes (edited files) of what `krlgen build` wrote."""
+    if interrupted_commit(krc):
+        message = (
+            f"a krlgen build into {krc} was killed while moving its files into place, so they "
+            "may be part old, part new: build again (it finishes the interrupted build first)"
+        )
+        raise InputError([Finding(str(krc / COMMIT_DIR), 1, 1, message)])
+    manifest = read_manifest(krc)
+    notes = []
+    if cell_file is None:
+        if not manifest:
+            raise InputError(
+                [
+                    Finding(
+                        str(krc / MANIFEST),
+                        1,
+                        1,
+                        "no manifest: build the cell with "
+                        "`krlgen build CELL.yaml -o DIR` first, or give --cell",
+                    )
+                ]
+            )
+        cell_file = manifest["cell_file"]
+        if not Path(cell_file).is_file():
+            raise InputError(
+                [
+                    Finding(
+                        str(krc / MANIFEST),
+                        1,
+                        1,
+                        f"the cell file {cell_file} it names is gone; give --cell",
+                    )
+                ]
+            )
+    cell = load_cell(cell_file)
+    folder = krc / PROGRAM_DIR
+    program = folder / f"{cell.skill.name}.src"
+    if not program.is_file():
+        raise InputError(
+            [Finding(str(program), 1, 1, f"not found: is {krc} the tree built from {cell_file}?")]
+        )
+    for rel, digest in manifest.get("files", {}).items():
+        path = krc / rel
+        if path.is_file() and sha256(path.read_bytes()) != digest:
+            notes.append(f"{path} was changed since krlgen wrote it; it is verified as it is")
+    return cell, folder, notes
+
+
+_TREES: dict = {}
+
+
+def program_tree(folder: Path) -> ProgramTree:
+    """The parsed KRL files of `folder`; parsed once per process while the files stay the same
+    (a sweep runs many trials of one program, and the syntax tree is never changed)."""
+    files = [
+        p for p in sorted(folder.iterdir()) if p.is_file() and p.suffix.lower() in KRL_SUFFIXES
+    ]
+    key = (
+        str(folder.resolve()),
+        tuple((p.name, p.stat().st_mtime_ns, p.stat().st_size) for p in files),
+    )
+    tree = _TREES.get(key)
+    if tree is None:
+        tree = load_tree(files)
+        if tree.syntax_errors:
+            raise InputError(
+                [Finding(e.file, e.line, e.column, e.message) for e in tree.syntax_errors]
+            )
+        _TREES.clear()
+        _TREES[key] = tree
+    return tree
+
+
+def trial(
+    cell: Cell,
+    folder: Path,
+    seed: int,
+    until_s: float = 60.0,
+    gui: bool = False,
+    recorder: TrialRecorder | None = None,
+    coverage: bool = False,
+    faults: tuple = (),
+) -> Verdict:
+    """One seeded trial of the skill in `folder` against the physical cell; a `recorder`
+    (verifier.trial.report's, for `--report`; anything with its `attach(controller, sim)` and
+    `finish(controller, sim)`) logs the ticks and renders the cell as it goes. With `coverage`
+    the verdict carries the lines run (verifier.trial.coverage). `faults` (verifier.trial.faults) break the
+    physical cell's devices, change what it is built from or the velocities the skill is
+    called with."""
+    from verifier.cell.physical_cell import CellSim
+
+    tree = program_tree(folder)
+    physical = cell
+    for fault in faults:
+        physical = fault.physical_cell(physical)
+    with_cable = all(fault.with_cable for fault in faults)
+    with CellSim(physical, seed, gui=gui, with_cable=with_cable, **sim_parameters(physical)) as sim:
+        controller = Controller(
+            tree,
+            axes=sim.start_axes,
+            input_delay_s=cell.simulation.input_delay,
+            coverage=coverage,
+        )
+        sim.device_faults = tuple(faults)
+        sim.attach(controller)
+        for fault in faults:
+            fault.attach(controller, sim)
+        # Where the cable hung before the robot moved: what the program measures (the feed may
+        # push it aside later, and the grasp error must not hide that).
+        at_rest = sim.cable_at(cell.skill.start.z)
+        if recorder is not None:
+            recorder.attach(controller, sim)
+        velocities = (cell.skill.v_scan, cell.skill.v_feed)
+        for fault in faults:
+            velocities = fault.call(*velocities)
+        args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in velocities)
+        result = controller.run(cell.skill.name, args, until_s)
+        if recorder is not None:
+            recorder.finish(controller, sim)
+        grasp = sim.grasp()
+    cable_xy = at_rest or grasp.cable_xy_mm
+    verdict = verdict_of(cell, seed, result, controller.data_lists(), grasp, cable_xy)
+    if controller.lines_run is not None:
+        from verifier.trial.coverage import lines_by_file
+
+        verdict.lines_run = lines_by_file(controller.lines_run)
+    return verdict
+
+
+def sim_parameters(cell: Cell) -> dict:
+    """The physical cell's model parameters from the cell file's `simulation` section."""
+    from verifier.cell.barriers import OneWayOptics, ReflexOptics
+    from verifier.cell.cable import CableModel
+    from verifier.cell.gripper import GripperBuild
+
+    b1, b2 = cell.simulation.b1, cell.simulation.b2
+    return {
+        "reflex": ReflexOptics(
+            reflectivity={
+                "black_tape": b1.reflectivity_black_tape,
+                "coloured_bundle": b1.reflectivity_coloured_bundle,
+                "white_pvc": b1.reflectivity_white_pvc,
+            },
+            reflectivity_spread=b1.reflectivity_spread,
+            spot_radius_mm=b1.spot_radius,
+            threshold_on=b1.threshold_on,
+            threshold_off=b1.threshold_off,
+            near_factor=b1.near_factor,
+            far_factor=b1.far_factor,
+            fixed_share=b1.fixed_share,
+            nominal_margin=b1.nominal_margin,
+            jitter=b1.jitter,
+        ),
+        "one_way": OneWayOptics(
+            beam_diameter_mm=b2.beam_diameter,
+            rays=b2.rays,
+            blocked_share_on=b2.blocked_share_on,
+            blocked_share_off=b2.blocked_share_off,
+        ),
+        "cable_model": CableModel(links=cell.simulation.cable_links),
+        "gripper": GripperBuild(jaw_friction=cell.simulation.jaw_friction),
+    }
+
+
+def human(verdict: Verdict) -> str:
+    """The verdict as a robot programmer reads it."""
+    names = {"S": "successful", "f": "false (picked, not lying correctly)", "U": "unsuccessful"}
+    agreement = "agrees" if verdict.agrees else "DISAGREES"
+    result = f"PICK_RESULT = {verdict.program_result} ({verdict.program_result_name})"
+    lines = [
+        f"outcome: {verdict.outcome}, {names[verdict.outcome]}: {verdict.why}",
+        f"program: {result}, {agreement} with the cell",
+    ]
+    if verdict.silent_failure:
+        lines.append("SILENT FAILURE: the program reports success, but the cable is not held")
+    if verdict.grasp_error_mm is not None:
+        e = verdict.grasp_error_mm
+        lines.append(
+            f"where the program put the cable against where it is: eta {e['eta']:+.1f} mm, "
+            f"xi {e['xi']:+.1f} mm"
+        )
+    lines.append(f"largest contact force on the cable: {verdict.max_contact_force_n:.1f} N")
+    lines.append(f"cycle time: {verdict.cycle_time_s:.3f} s (seed {verdict.seed})")
+    if verdict.steps:
+        lines.append("steps:")
+        lines += [f"  {s['t']:7.3f} s  {s['step']}" for s in verdict.steps]
+    return "\n".join(lines)
+
+
+def write_report(
+    folder: Path, verdict: Verdict, recorder: TrialRecorder | None = None
+) -> list[Path]:
+    """verdict.json and events.csv into `folder`, and the pictures of `recorder`'s trial
+    (verifier.trial.report); the files written."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "verdict.json").write_text(json.dumps(verdict.as_json(), indent=1) + "\n")
+    with open(folder / "events.csv", "w", encoding="utf-8") as f:
+        f.write("t_s,kind,detail\n")
+        for e in verdict.events:
+            detail = ";".join(f"{k}={v}" for k, v in e.items() if k not in ("t", "kind"))
+            f.write(f"{e['t']},{e['kind']},{detail}\n")
+    written = [folder / "verdict.json", folder / "events.csv"]
+    if recorder is not None:
+        from verifier.trial.report import write_pictures
+
+        written += write_pictures(folder, verdict, recorder)
+    return written
