@@ -44,3 +44,55 @@ def test_an_import_that_points_up_breaks_the_contract(tmp_path):
     assert result.returncode == 1, result.stdout + result.stderr
     assert "krlgen.model.units -> verifier.controller.krc" in result.stdout
     assert "Contracts: 0 kept, 1 broken." in result.stdout
+
+
+def test_every_error_krlgen_raises_on_purpose_has_one_root():
+    from krlgen.generate.output import OutputError, OverwriteRefused
+    from krlgen.model.diagnostics import InputError, KrlgenError
+    from verifier.controller.kinematics import KinematicsError
+    from verifier.controller.paths import CollinearCircle
+    from verifier.controller.values import ControllerError, KrlRuntimeError
+    from verifier.krl.syntax_errors import KrlSyntaxError
+
+    for layer_root in (InputError, OutputError, KrlSyntaxError, ControllerError):
+        assert layer_root.__bases__ == (KrlgenError,), layer_root
+    assert issubclass(OverwriteRefused, OutputError)
+    for error in (KrlRuntimeError, KinematicsError, CollinearCircle):
+        assert issubclass(error, ControllerError), error
+    # the one root is the only one: no error class of krlgen or verifier derives from Exception
+    # (or ValueError ...) directly, but the signals the interpreter unwinds with
+    import krlgen
+    import verifier
+
+    roots = set()
+    for package in (krlgen, verifier):
+        for module in _modules(package):
+            for value in vars(module).values():
+                if (
+                    isinstance(value, type)
+                    and issubclass(value, Exception)
+                    and value.__module__ == module.__name__
+                    and not issubclass(value, KrlgenError)
+                ):
+                    roots.add(f"{module.__name__}.{value.__name__}")
+    assert roots == set(UNWINDING_SIGNALS), roots
+
+
+# Control flow of the interpreter, not errors: they never leave it.
+UNWINDING_SIGNALS = [
+    "verifier.controller.interpreter.LoopExit",
+    "verifier.controller.interpreter.GotoSignal",
+    "verifier.controller.interpreter.ReturnSignal",
+    "verifier.controller.interpreter.ResumeUnwind",
+    "verifier.controller.krc.ResumeRequest",
+]
+
+
+def _modules(package):
+    import importlib
+    import pkgutil
+
+    for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
+        if info.name.endswith("__main__"):
+            continue
+        yield importlib.import_module(info.name)

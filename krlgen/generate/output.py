@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from krlgen import __version__
+from krlgen.model.diagnostics import KrlgenError
 
 STATE_DIR = ".krlgen"
 MANIFEST = f"{STATE_DIR}/manifest.json"
@@ -36,7 +37,11 @@ COMMIT_DIR = f"{STATE_DIR}/commit"
 STAGED_SUFFIX = ".staged"
 
 
-class OverwriteRefused(Exception):
+class OutputError(KrlgenError):
+    """The generator's error: a controller tree it would not, or could not, write."""
+
+
+class OverwriteRefused(OutputError):
     """Files in the tree were changed since krlgen wrote them; nothing was written."""
 
     def __init__(self, paths: list[Path]):

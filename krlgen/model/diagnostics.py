@@ -29,7 +29,15 @@ class Finding:
         return f"{self}\n  {shown}\n  {caret}"
 
 
-class InputError(Exception):
+class KrlgenError(Exception):
+    """The root of every error krlgen raises on purpose. Each layer has its own subclass:
+    `InputError` (bad input: a cell file, a stimulus, an option), `OutputError` (the generator
+    could not write a tree), `KrlSyntaxError` (a file that is not KRL), `ControllerError` (what the
+    controller model refuses at run time: `KrlRuntimeError`, `KinematicsError`). The command line
+    reports each as `file:line:col: error: message` and exits 1 or 2; anything else is a defect."""
+
+
+class InputError(KrlgenError):
     """Bad input: one or more findings, each naming file, line and what is wrong."""
 
     def __init__(self, findings: list[Finding]):

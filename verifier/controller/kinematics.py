@@ -56,6 +56,7 @@ import numpy as np
 
 from krlgen.model.frames import Frame, Matrix, abc_of, matmul, rotation_abc
 from krlgen.model.robot import MODELS, RobotModel
+from verifier.controller.values import ControllerError
 
 # $BASE and $TOOL stay the same for many ticks: their matrices are worth keeping.
 _rotation = lru_cache(maxsize=256)(rotation_abc)
@@ -75,7 +76,7 @@ _DEG = 180.0 / math.pi
 _RAD = math.pi / 180.0
 
 
-class KinematicsError(Exception):
+class KinematicsError(ControllerError):
     """A target the controller refuses: `message` is its text, `detail` says why in numbers."""
 
     def __init__(self, kind: str, message: str, detail: str, axis: int | None = None):

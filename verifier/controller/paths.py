@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from krlgen.model.frames import Frame, Matrix, Vector, matmul
+from verifier.controller.values import ControllerError
 
 _DEG = 180.0 / math.pi
 
@@ -73,7 +74,7 @@ def _dot(p: Vector, q: Vector) -> float:
     return p[0] * q[0] + p[1] * q[1] + p[2] * q[2]
 
 
-class CollinearCircle(ValueError):
+class CollinearCircle(ControllerError):
     """Start, auxiliary point and target of a CIRC do not span a circle."""
 
 

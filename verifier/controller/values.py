@@ -12,10 +12,15 @@ import copy
 import struct
 from dataclasses import dataclass, field
 
+from krlgen.model.diagnostics import KrlgenError
 from krlgen.model.frames import Frame
 
 
-class KrlRuntimeError(Exception):
+class ControllerError(KrlgenError):
+    """What the controller model refuses while it runs a program: the controller layer's root."""
+
+
+class KrlRuntimeError(ControllerError):
     """A runtime error as the controller shows it: message number (0 if unknown) and text, and
     where it happened (file, 1-based line and column; column 0 where only the line is known)."""
 

@@ -11,8 +11,10 @@ from lark import Lark, Token
 from lark.exceptions import UnexpectedInput, UnexpectedToken
 from lark.parsers.lalr_interactive_parser import InteractiveParser
 
+from krlgen.model.diagnostics import KrlgenError
 
-class KrlSyntaxError(Exception):
+
+class KrlSyntaxError(KrlgenError):
     """A KRL file that is not KRL: where (1-based line and column) and what was expected."""
 
     def __init__(self, file: str, line: int, column: int, message: str, source_line: str = ""):
