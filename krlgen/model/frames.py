@@ -1,6 +1,8 @@
 """KUKA frames: positions in mm, orientations as A, B, C in degrees.
 
 The convention is written down once, here: R = Rz(A) · Ry(B) · Rx(C) (intrinsic Z, Y', X''),
+and so are the conversions (`matrix_from_abc`, `abc_from_matrix`; PyBullet's quaternions are
+converted once, in verifier.cell.bullet);
 a frame maps coordinates given in it into its parent frame, and `a * b` chains frames the way
 KRL's geometric operator `a:b` does. Pure Python on purpose: `krlgen build` must start fast and
 never needs numpy.
@@ -15,7 +17,7 @@ Matrix = tuple[tuple[float, float, float], tuple[float, float, float], tuple[flo
 Vector = tuple[float, float, float]
 
 
-def rotation_abc(a_deg: float, b_deg: float, c_deg: float) -> Matrix:
+def matrix_from_abc(a_deg: float, b_deg: float, c_deg: float) -> Matrix:
     """The rotation matrix of KUKA angles A, B, C (degrees)."""
     a, b, c = (math.radians(v) for v in (a_deg, b_deg, c_deg))
     ca, sa, cb, sb, cc, sc = (
@@ -33,7 +35,7 @@ def rotation_abc(a_deg: float, b_deg: float, c_deg: float) -> Matrix:
     )
 
 
-def abc_of(r: Matrix) -> tuple[float, float, float]:
+def abc_from_matrix(r: Matrix) -> tuple[float, float, float]:
     """KUKA angles A, B, C (degrees) of a rotation matrix; at B = ±90° all turn goes into A."""
     # cos B from the first column's length, not from asin: near B = +-90 deg asin turns the
     # rounding noise of r20 into a cos B far above the noise of r00 and r10, and A and C would be
@@ -86,7 +88,7 @@ class Frame:
 
     @property
     def rotation(self) -> Matrix:
-        return rotation_abc(self.a, self.b, self.c)
+        return matrix_from_abc(self.a, self.b, self.c)
 
     @property
     def position(self) -> Vector:
@@ -94,7 +96,7 @@ class Frame:
 
     @classmethod
     def from_parts(cls, r: Matrix, p: Vector) -> Frame:
-        a, b, c = abc_of(r)
+        a, b, c = abc_from_matrix(r)
         return cls(p[0], p[1], p[2], a, b, c)
 
     def __mul__(self, other: Frame) -> Frame:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from krlgen.model.frames import Frame, rotation_abc
+from krlgen.model.frames import Frame, matrix_from_abc
 from krlgen.model.robot import KR15, reach_problem, wrist_point
 from verifier.controller.kinematics import (
     HOME_AXES_DEG,
@@ -402,7 +402,7 @@ def test_reach_problem_agrees_with_the_elbow_up_solution_on_a_grid_of_wrist_poin
             for azimuth in (0.0, 40.0):
                 a = math.radians(azimuth)
                 wrist = (x * math.cos(a), -x * math.sin(a), float(z))
-                direction = rotation_abc(-azimuth, 60.0, 0.0)
+                direction = matrix_from_abc(-azimuth, 60.0, 0.0)
                 flange = Frame(
                     wrist[0] + 158 * direction[0][2],
                     wrist[1] + 158 * direction[1][2],

@@ -215,7 +215,7 @@ class Gripper:
 
 def _quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
     """The quaternion (x, y, z, w) of a rotation matrix."""
-    from krlgen.model.frames import abc_of
+    from krlgen.model.frames import abc_from_matrix
 
-    a, b, c = abc_of(tuple(tuple(float(v) for v in row) for row in r))
+    a, b, c = abc_from_matrix(tuple(tuple(float(v) for v in row) for row in r))
     return pb.getQuaternionFromEuler([math.radians(c), math.radians(b), math.radians(a)])

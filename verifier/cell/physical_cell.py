@@ -24,7 +24,7 @@ import numpy as np
 import pybullet as pb
 
 from krlgen.model.cell import Cell
-from krlgen.model.frames import Frame
+from krlgen.model.frames import Frame, abc_from_matrix
 from krlgen.model.robot import MODELS
 from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
 from verifier.cell.barriers import (
@@ -218,9 +218,7 @@ class CellSim:
         """The gantry's joints that put the gripper's TCP where `axes` put the robot's."""
         pose = self.tcp_world(axes)
         rel = pose[:3, :3] @ self._r0.T  # = Rz(a) Ry(b) Rx(c), small turns away from the start
-        b = math.asin(max(-1.0, min(1.0, -rel[2, 0])))
-        a = math.atan2(rel[1, 0], rel[0, 0])
-        c = math.atan2(rel[2, 1], rel[2, 2])
+        a, b, c = (math.radians(v) for v in abc_from_matrix(rel))
         return np.array([*(pose[:3, 3] * MM), a, b, c])
 
     # --- trials ------------------------------------------------------------------------------

@@ -54,12 +54,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from krlgen.model.frames import Frame, Matrix, abc_of, matmul, rotation_abc
+from krlgen.model.frames import Frame, Matrix, abc_from_matrix, matmul, matrix_from_abc
 from krlgen.model.robot import MODELS, RobotModel
 from verifier.controller.values import ControllerError
 
 # $BASE and $TOOL stay the same for many ticks: their matrices are worth keeping.
-_rotation = lru_cache(maxsize=256)(rotation_abc)
+_rotation = lru_cache(maxsize=256)(matrix_from_abc)
 
 Axes = tuple[float, float, float, float, float, float]
 
@@ -227,7 +227,7 @@ def tcp_pose(model: RobotModel, axes: Sequence[float], base: Frame, tool: Frame)
     py = pf[1] + rf[1][0] * tx + rf[1][1] * ty + rf[1][2] * tz - base.y
     pz = pf[2] + rf[2][0] * tx + rf[2][1] * ty + rf[2][2] * tz - base.z
     r = _mul_t(rb, matmul(rf, rt))
-    a, b, c = abc_of(r)
+    a, b, c = abc_from_matrix(r)
     return Frame(
         rb[0][0] * px + rb[1][0] * py + rb[2][0] * pz,
         rb[0][1] * px + rb[1][1] * py + rb[2][1] * pz,

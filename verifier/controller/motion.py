@@ -165,7 +165,7 @@ class _Segment:
 def _tcp_in_base(model: RobotModel, axes: Axes, base: Frame, tool: Frame) -> tuple[Matrix, Vector]:
     """The TCP's rotation and position in `base`, from the joint chain without A, B, C.
 
-    `tcp_pose` reads A, B, C with `krlgen.model.frames.abc_of`, which near B = +-90 deg takes A and C
+    `tcp_pose` reads A, B, C with `krlgen.model.frames.abc_from_matrix`, which near B = +-90 deg takes A and C
     from rounding noise (reported); a path must start from the true orientation.
     """
     m = flange_pose(model, axes)

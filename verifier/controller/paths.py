@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import math
 
-from krlgen.model.frames import Frame, Matrix, Vector, matmul
+from krlgen.model.frames import Frame, Matrix, Vector, abc_from_matrix, matmul
 from verifier.controller.values import ControllerError
-
-_DEG = 180.0 / math.pi
 
 
 def axis_rotation(u: Vector, angle_rad: float) -> Matrix:
@@ -47,21 +45,6 @@ def rotation_between(r0: Matrix, r1: Matrix) -> tuple[Vector, float]:
     return (col[0] / n, col[1] / n, col[2] / n), angle
 
 
-def abc_deg(r: Matrix) -> tuple[float, float, float]:
-    """KUKA A, B, C (degrees) of a rotation, well-conditioned near B = +-90 deg.
-
-    B is taken as atan2(-r20, hypot(r00, r10)), not asin(-r20): near B = 90 deg rounding of r20
-    alone makes cos B look like 1e-8, and A, C would then be read from rounding noise.
-    """
-    cb = math.hypot(r[0][0], r[1][0])
-    b = math.atan2(-r[2][0], cb)
-    if cb > 1e-12:
-        a, c = math.atan2(r[1][0], r[0][0]), math.atan2(r[2][1], r[2][2])
-    else:
-        a, c = math.atan2(-r[0][1], r[1][1]), 0.0
-    return a * _DEG, b * _DEG, c * _DEG
-
-
 def _sub(p: Vector, q: Vector) -> Vector:
     return (p[0] - q[0], p[1] - q[1], p[2] - q[2])
 
@@ -84,7 +67,7 @@ class CartesianPath:
     def __init__(
         self, p0: Vector, r0: Matrix, target: Frame, aux: Frame | None, constant_ori: bool
     ):
-        self.start = Frame(*p0, *abc_deg(r0))
+        self.start = Frame(*p0, *abc_from_matrix(r0))
         start = self.start
         p1 = target.position
         self._p0 = p0
@@ -149,30 +132,11 @@ class CartesianPath:
         return matmul(self._r0, self.turn(lam)) if self._angle else self._r0
 
     def frame(self, lam: float) -> Frame:
-        """The TCP pose at fraction lam as a KRL frame in $BASE (runs every tick: inlined)."""
+        """The TCP pose at fraction lam as a KRL frame in $BASE."""
         if lam >= 1.0:
             return self.end
         x, y, z = self.position(lam)
         if not self._angle:
             s = self.start
             return Frame(x, y, z, s.a, s.b, s.c)
-        # R0 * axis_rotation(u, angle * lam), then KUKA A, B, C as abc_deg reads them.
-        ux, uy, uz = self._u
-        phi = self._angle * lam
-        c, s_ = math.cos(phi), math.sin(phi)
-        k = 1.0 - c
-        m00, m10, m20 = c + ux * ux * k, uy * ux * k + uz * s_, uz * ux * k - uy * s_
-        m01, m11, m21 = ux * uy * k - uz * s_, c + uy * uy * k, uz * uy * k + ux * s_
-        m02, m12, m22 = ux * uz * k + uy * s_, uy * uz * k - ux * s_, c + uz * uz * k
-        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = self._r0
-        r00 = a0 * m00 + a1 * m10 + a2 * m20
-        r10 = b0 * m00 + b1 * m10 + b2 * m20
-        cb = math.hypot(r00, r10)
-        b = math.atan2(-(c0 * m00 + c1 * m10 + c2 * m20), cb)
-        if cb > 1e-12:
-            a = math.atan2(r10, r00)
-            cc = math.atan2(c0 * m01 + c1 * m11 + c2 * m21, c0 * m02 + c1 * m12 + c2 * m22)
-        else:
-            a = math.atan2(-(a0 * m01 + a1 * m11 + a2 * m21), b0 * m01 + b1 * m11 + b2 * m21)
-            cc = 0.0
-        return Frame(x, y, z, a * _DEG, b * _DEG, cc * _DEG)
+        return Frame(x, y, z, *abc_from_matrix(matmul(self._r0, self.turn(lam))))
