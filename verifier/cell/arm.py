@@ -19,9 +19,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from krlgen.model.robot import RobotModel
+from verifier.cell.bullet import BulletClient, matrix_from_quaternion, pb
 from verifier.cell.cable import ARM_GROUP, CABLE_GROUP
 from verifier.controller.kinematics import LINK_JOINT_AXES, link_joint_origins
 
@@ -60,14 +60,14 @@ class Arm:
 
     FLANGE = 6
 
-    def __init__(self, client: int, model: RobotModel, build: ArmBuild = DEFAULT_ARM):
+    def __init__(self, client: BulletClient, model: RobotModel, build: ArmBuild = DEFAULT_ARM):
         self.client = client
         self.model = model
         self.build = build
         shapes = [self._shape(parts) for parts in self._outlines()]
         origins = [[v * MM for v in o] for o in link_joint_origins(model)]
         flange_turn = pb.getQuaternionFromEuler([0.0, math.pi / 2, 0.0])  # FLANGE = link 6 Ry(90)
-        self.body = pb.createMultiBody(
+        self.body = client.createMultiBody(
             baseMass=0,
             baseCollisionShapeIndex=shapes[0],
             basePosition=[0, 0, 0],
@@ -81,12 +81,9 @@ class Arm:
             linkParentIndices=[0, 1, 2, 3, 4, 5, 6],
             linkJointTypes=[pb.JOINT_REVOLUTE] * 6 + [pb.JOINT_FIXED],
             linkJointAxis=[list(a) for a in LINK_JOINT_AXES] + [[0, 0, 1]],
-            physicsClientId=client,
         )
         for link in range(-1, 7):
-            pb.setCollisionFilterGroupMask(
-                self.body, link, ARM_GROUP, CABLE_GROUP, physicsClientId=client
-            )
+            client.setCollisionFilterGroupMask(self.body, link, ARM_GROUP, CABLE_GROUP)
         self.joints = list(range(6))
 
     def _outlines(self) -> list[list[tuple]]:
@@ -154,26 +151,25 @@ class Arm:
                 lengths.append(size[1])
             positions.append(list(centre))
             orientations.append(list(orientation))
-        return pb.createCollisionShapeArray(
+        return self.client.createCollisionShapeArray(
             types,
             radii=radii,
             halfExtents=halves,
             lengths=lengths,
             collisionFramePositions=positions,
             collisionFrameOrientations=orientations,
-            physicsClientId=self.client,
         )
 
     def place(self, axes_deg: Sequence[float]) -> None:
         """Put the arm at `axes_deg`, at rest (before a trial)."""
         for joint, q in zip(self.joints, axes_deg, strict=True):
-            pb.resetJointState(self.body, joint, math.radians(q), 0.0, physicsClientId=self.client)
+            self.client.resetJointState(self.body, joint, math.radians(q), 0.0)
         self.drive(axes_deg, (0.0,) * 6)
 
     def drive(self, axes_deg: Sequence[float], velocities_deg_s: Sequence[float]) -> None:
         """The joints' targets for the next physics step: the axes (deg) and their speeds (deg/s)."""
         b = self.build
-        pb.setJointMotorControlArray(
+        self.client.setJointMotorControlArray(
             self.body,
             self.joints,
             pb.POSITION_CONTROL,
@@ -182,20 +178,17 @@ class Arm:
             forces=[b.joint_force] * 6,
             positionGains=[b.position_gain] * 6,
             velocityGains=[b.velocity_gain] * 6,
-            physicsClientId=self.client,
         )
 
     def axes_deg(self) -> tuple[float, ...]:
         """The measured joint positions, as KUKA axis angles in degrees."""
-        states = pb.getJointStates(self.body, self.joints, physicsClientId=self.client)
+        states = self.client.getJointStates(self.body, self.joints)
         return tuple(math.degrees(s[0]) for s in states)
 
     def link_pose(self, link: int) -> np.ndarray:
         """The measured frame of `link` (0-5 = A1..A6, 6 = FLANGE) in the world, 4x4, m."""
-        state = pb.getLinkState(
-            self.body, link, computeForwardKinematics=1, physicsClientId=self.client
-        )
+        state = self.client.getLinkState(self.body, link, computeForwardKinematics=1)
         pose = np.eye(4)
-        pose[:3, :3] = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        pose[:3, :3] = matrix_from_quaternion(state[5])
         pose[:3, 3] = state[4]
         return pose

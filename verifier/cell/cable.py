@@ -1,11 +1,12 @@
 """The hanging cable of the physical cell: a PyBullet chain of capsules with bending springs.
 
-The model is the one `shared/docs/sim-facts.md` (section 3) recommends and measured: N capsules
+The model is the one measured as stable and fast enough (docs/sources.md, "PyBullet"): N capsules
 joined by spherical joints, the top joint clamped to the gallows' fixture; a spring-damper torque
 per joint pulls towards the plastic rest shape, which is built into the joints' frames
 (`linkOrientations`), so zero joint rotation is the rest shape. The default spherical motors are
-switched off first (pitfall 1), the rotational inertia is raised isotropically for stability
-(pitfall 6) and set in its own `changeDynamics` call (pitfall 4). Units: SI (m, kg, s, rad).
+switched off first (they make stepping about 20 times slower), the rotational inertia is raised
+isotropically (the springs are unstable otherwise) and set in its own `changeDynamics` call
+(damping set in the same call drops it). Units: SI (m, kg, s, rad).
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
-# Collision groups: the barriers' rays see only what is in CABLE_GROUP (pitfall 10). The robot
+from verifier.cell.bullet import BulletClient, matrix_from_quaternion, pb
+
+# Collision groups: the barriers' rays see only what is in CABLE_GROUP (not the gripper). The robot
 # arm (ARM_GROUP) collides with the cable only, never with the gripper or the gallows it passes.
 CABLE_GROUP = 0b10
 SOLID_GROUP = 0b01
@@ -28,8 +30,8 @@ ARM_GROUP = 0b100
 class CableModel:
     """How the cable of the cell file is discretised and damped (not properties of the cable)."""
 
-    links: int = 20  # 35 mm segments for 0.7 m; at most 30 per multibody (pitfall 2)
-    inertia_scale: float = 100.0  # x100 is the minimum stable at N=20, 4 ms (pitfall 6)
+    links: int = 20  # 35 mm segments for 0.7 m; at most 30 per multibody (PyBullet)
+    inertia_scale: float = 100.0  # x100 is the minimum stable at N=20, 4 ms
     damping_ratio: float = 0.5  # zeta of each joint's spring-damper
     friction: float = 0.6  # lateral friction of the cable's surface
     link_damping: float = 0.04  # PyBullet's linear/angular damping of the links
@@ -53,7 +55,7 @@ class Cable:
 
     def __init__(
         self,
-        client: int,
+        client: BulletClient,
         shape: CableShape,
         length_m: float,
         diameter_m: float,
@@ -71,19 +73,15 @@ class Cable:
         self.segment_mass = m = mass_per_length * seg
         # The capsule's cylinder spans the segment, its end spheres are centred on the joints:
         # neighbours overlap there (no self-collision inside a multibody), the surface is closed.
-        collision = pb.createCollisionShape(
-            pb.GEOM_CAPSULE,
-            radius=r,
-            height=seg,
-            collisionFramePosition=[0, 0, -seg / 2],
-            physicsClientId=client,
+        collision = client.createCollisionShape(
+            pb.GEOM_CAPSULE, radius=r, height=seg, collisionFramePosition=[0, 0, -seg / 2]
         )
         heading = shape.bend_heading_rad
         axis = (math.sin(heading), -math.cos(heading), 0.0)  # turns "down" towards the heading
         per_joint = shape.bend_rad / max(1, n - 1)
         bent = pb.getQuaternionFromAxisAngle(axis, per_joint)
         # The top joint stands vertical (the plug is clamped); the bend is spread over the rest.
-        self.body = pb.createMultiBody(
+        self.body = client.createMultiBody(
             baseMass=0,
             baseCollisionShapeIndex=-1,
             basePosition=list(shape.fixture_m),
@@ -97,37 +95,28 @@ class Cable:
             linkParentIndices=list(range(n)),
             linkJointTypes=[pb.JOINT_SPHERICAL] * n,
             linkJointAxis=[[0, 0, 1]] * n,
-            physicsClientId=client,
         )
         self.joints = list(range(n))
-        pb.setJointMotorControlMultiDofArray(
+        client.setJointMotorControlMultiDofArray(
             self.body,
             self.joints,
             pb.POSITION_CONTROL,
             targetPositions=[[0, 0, 0, 1]] * n,
             forces=[[0, 0, 0]] * n,
-            physicsClientId=client,
         )
         bending_inertia = m * (3 * r * r + seg * seg) / 12
         inertia = model.inertia_scale * bending_inertia  # twist raised to bending too
         for link in self.joints:
-            pb.changeDynamics(
-                self.body, link, localInertiaDiagonal=[inertia] * 3, physicsClientId=client
-            )
-            pb.changeDynamics(
+            client.changeDynamics(self.body, link, localInertiaDiagonal=[inertia] * 3)
+            client.changeDynamics(
                 self.body,
                 link,
                 lateralFriction=model.friction,
                 linearDamping=model.link_damping,
                 angularDamping=model.link_damping,
-                physicsClientId=client,
             )
-            pb.setCollisionFilterGroupMask(
-                self.body,
-                link,
-                CABLE_GROUP,
-                CABLE_GROUP | SOLID_GROUP | ARM_GROUP,
-                physicsClientId=client,
+            client.setCollisionFilterGroupMask(
+                self.body, link, CABLE_GROUP, CABLE_GROUP | SOLID_GROUP | ARM_GROUP
             )
         self.stiffness = bending_stiffness / seg  # k = EI / l per joint
         # Effective inertia of a segment swinging about its joint: the raised own inertia plus
@@ -137,7 +126,7 @@ class Cable:
 
     def apply_bending(self) -> None:
         """Set each joint's spring-damper torque from its rotation away from the rest shape."""
-        states = pb.getJointStatesMultiDof(self.body, self.joints, physicsClientId=self.client)
+        states = self.client.getJointStatesMultiDof(self.body, self.joints)
         k, c = self.stiffness, self.damping
         torques = []
         for position, velocity, *_ in states:
@@ -156,15 +145,13 @@ class Cable:
                     -k * f * z - c * velocity[2],
                 ]
             )
-        pb.setJointMotorControlMultiDofArray(
-            self.body, self.joints, pb.TORQUE_CONTROL, forces=torques, physicsClientId=self.client
+        self.client.setJointMotorControlMultiDofArray(
+            self.body, self.joints, pb.TORQUE_CONTROL, forces=torques
         )
 
     def kinetic_energy(self) -> float:
         """Translational kinetic energy of the links (J), for kinetic damping."""
-        states = pb.getLinkStates(
-            self.body, self.joints, computeLinkVelocity=1, physicsClientId=self.client
-        )
+        states = self.client.getLinkStates(self.body, self.joints, computeLinkVelocity=1)
         return (
             0.5
             * self.segment_mass
@@ -173,22 +160,19 @@ class Cable:
 
     def stop(self) -> None:
         """Zero every joint velocity, keeping the shape (one step of kinetic damping)."""
-        states = pb.getJointStatesMultiDof(self.body, self.joints, physicsClientId=self.client)
-        pb.resetJointStatesMultiDof(
+        states = self.client.getJointStatesMultiDof(self.body, self.joints)
+        self.client.resetJointStatesMultiDof(
             self.body,
             self.joints,
             targetValues=[list(s[0]) for s in states],
             targetVelocities=[[0.0, 0.0, 0.0]] * self.n,
-            physicsClientId=self.client,
         )
 
     def polyline(self) -> np.ndarray:
         """The cable's centre line (m, world): the fixture, every joint and the free end."""
-        states = pb.getLinkStates(
-            self.body, self.joints, computeForwardKinematics=1, physicsClientId=self.client
-        )
+        states = self.client.getLinkStates(self.body, self.joints, computeForwardKinematics=1)
         points = [s[4] for s in states]  # joint 0 is at the fixture
-        last = np.array(pb.getMatrixFromQuaternion(states[-1][5])).reshape(3, 3)
+        last = matrix_from_quaternion(states[-1][5])
         points.append(tuple(np.array(states[-1][4]) + last @ (0.0, 0.0, -self.segment_m)))
         return np.array(points, dtype=float)
 
@@ -203,11 +187,11 @@ class Cable:
         return None
 
 
-def settle(client: int, cable: Cable, dt_s: float, before_step=None) -> None:
+def settle(client: BulletClient, cable: Cable, dt_s: float, before_step=None) -> None:
     """Let the cable come to rest: step up to `settle_s` with kinetic damping (velocities zeroed at
-    each peak of the kinetic energy), which converges without the drift that heavy damping causes
-    (pitfall 5), and stop early once the links move slower than 1 mm/s on average. `before_step`
-    runs before each step (the other bodies' drives)."""
+    each peak of the kinetic energy), which converges without the drift out of its plane that
+    heavy damping causes, and stop early once the links move slower than 1 mm/s on average.
+    `before_step` runs before each step (the other bodies' drives)."""
     previous = 0.0
     rising = False
     # At rest: the links' mean speed below 1 mm/s, after at least a third of the settling time.
@@ -217,7 +201,7 @@ def settle(client: int, cable: Cable, dt_s: float, before_step=None) -> None:
         if before_step is not None:
             before_step()
         cable.apply_bending()
-        pb.stepSimulation(physicsClientId=client)
+        client.stepSimulation()
         energy = cable.kinetic_energy()
         if step > steps // 3 and energy < rest_energy:
             break

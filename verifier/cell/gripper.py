@@ -3,7 +3,7 @@ cell's aperture and jaw depth, closed and opened by the controller's outputs ove
 with the force limit.
 
 The gripper rides on a position-controlled gantry (three slides and three turns about the world
-axes, sim-facts.md section 3) that carries its TCP along the controller's `tcp_pose`: the
+axes) that carries its TCP along the controller's `tcp_pose`: the
 reduced-coordinate slides track a path without yielding to the cable, which is what the grasp
 physics needs; the arm (verifier.cell.arm) follows the same axes beside it. World frame: the robot
 foot, in metres.
@@ -15,9 +15,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as pb
 
 from krlgen.model.cell import Cell
+from verifier.cell.bullet import BulletClient, matrix_from_quaternion, pb, quaternion_from_matrix
 from verifier.cell.cable import CABLE_GROUP, SOLID_GROUP
 
 MM = 0.001
@@ -55,7 +55,9 @@ class Gripper:
     TCP = 6
     JAWS = (7, 8)
 
-    def __init__(self, client: int, cell: Cell, build: GripperBuild, start_rotation: np.ndarray):
+    def __init__(
+        self, client: BulletClient, cell: Cell, build: GripperBuild, start_rotation: np.ndarray
+    ):
         self.client = client
         self.build = build
         g = cell.gripper
@@ -71,20 +73,19 @@ class Gripper:
         flange_z = -cell.robot.tool.z * MM  # the TCP frame's z of the flange, roughly
         housing_len = max(0.01, -depth / 2 - palm_t - flange_z)
         hw = build.housing_width_mm * MM / 2
-        palm = pb.createCollisionShapeArray(
+        palm = client.createCollisionShapeArray(
             [pb.GEOM_BOX, pb.GEOM_BOX],
             halfExtents=[[height / 2, half_width, palm_t / 2], [hw, hw, housing_len / 2]],
             collisionFramePositions=[
                 [0, 0, -depth / 2 - palm_t / 2],
                 [0, 0, -depth / 2 - palm_t - housing_len / 2],
             ],
-            physicsClientId=client,
         )
         jaw = self._jaw_shape(depth, height, thick)
         dummy = [-1] * 6
-        q0 = _quaternion(start_rotation)
+        q0 = quaternion_from_matrix(start_rotation)
         flip = pb.getQuaternionFromEuler([math.pi, 0, 0])  # the second jaw: turned about x
-        self.body = pb.createMultiBody(
+        self.body = client.createMultiBody(
             baseMass=0,
             basePosition=[0, 0, 0],
             linkMasses=[1.0] * 6 + [0.5, build.jaw_mass_kg, build.jaw_mass_kg],
@@ -101,25 +102,21 @@ class Gripper:
             + [pb.JOINT_FIXED, pb.JOINT_PRISMATIC, pb.JOINT_PRISMATIC],
             linkJointAxis=[[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1], [0, 1, 0], [1, 0, 0]]
             + [[0, 0, 1], [0, -1, 0], [0, -1, 0]],
-            physicsClientId=client,
         )
         # linkParentIndices are 1-based (0 = the base): the jaws hang on link 6, the TCP.
         for link in range(6):
-            pb.changeDynamics(
-                self.body, link, localInertiaDiagonal=[0.01] * 3, physicsClientId=client
-            )
+            client.changeDynamics(self.body, link, localInertiaDiagonal=[0.01] * 3)
         for link in self.JAWS:
-            pb.changeDynamics(
+            client.changeDynamics(
                 self.body,
                 link,
                 jointLowerLimit=0.0,
                 jointUpperLimit=self.stroke_m,
                 lateralFriction=build.jaw_friction,
-                physicsClientId=client,
             )
         for link in range(-1, 9):
-            pb.setCollisionFilterGroupMask(
-                self.body, link, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP, physicsClientId=client
+            client.setCollisionFilterGroupMask(
+                self.body, link, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP
             )
         self.closing = False
 
@@ -127,18 +124,17 @@ class Gripper:
         """One jaw in its own frame: the face in the plane y = 0, the body at y > 0, the approach
         along z. A prism jaw has a 90 deg V groove, apex at z = 0, between two flat lands."""
         if self.shape == "flat":
-            return pb.createCollisionShape(
+            return self.client.createCollisionShape(
                 pb.GEOM_BOX,
                 halfExtents=[height / 2, thick / 2, depth / 2],
                 collisionFramePosition=[0, thick / 2, 0],
-                physicsClientId=self.client,
             )
         g = min(self.build.v_depth_mm * MM, depth / 2 - 0.002, thick - 0.001)
         land = (depth / 2 - g) / 2
         plate = thick / 2
         flank = math.sqrt(2) * g / 2 + plate / 2  # half length, closing the corners
         s = math.sqrt(0.5)
-        return pb.createCollisionShapeArray(
+        return self.client.createCollisionShapeArray(
             [pb.GEOM_BOX] * 4,
             halfExtents=[[height / 2, thick / 2, land]] * 2 + [[height / 2, plate / 2, flank]] * 2,
             collisionFramePositions=[
@@ -153,19 +149,18 @@ class Gripper:
                 list(pb.getQuaternionFromEuler([math.pi / 4, 0, 0])),
                 list(pb.getQuaternionFromEuler([-math.pi / 4, 0, 0])),
             ],
-            physicsClientId=self.client,
         )
 
     def place(self, joints: np.ndarray) -> None:
-        """Put the gantry at `joints`, at rest (before a trial: no motion from afar, pitfall 9)."""
+        """Put the gantry at `joints`, at rest (before a trial: moved there, it would overshoot)."""
         for i, q in enumerate(joints):
-            pb.resetJointState(self.body, i, float(q), 0.0, physicsClientId=self.client)
+            self.client.resetJointState(self.body, i, float(q), 0.0)
         self.drive(joints, np.zeros(6))
 
     def drive(self, joints: np.ndarray, velocities: np.ndarray) -> None:
         """The gantry's targets for the next physics step."""
         b = self.build
-        pb.setJointMotorControlArray(
+        self.client.setJointMotorControlArray(
             self.body,
             list(range(6)),
             pb.POSITION_CONTROL,
@@ -174,7 +169,6 @@ class Gripper:
             forces=[b.gantry_force] * 6,
             positionGains=[b.position_gain] * 6,
             velocityGains=[b.velocity_gain] * 6,
-            physicsClientId=self.client,
         )
 
     def command(self, closing: bool) -> None:
@@ -182,40 +176,29 @@ class Gripper:
         most the force limit."""
         self.closing = closing
         for link in self.JAWS:
-            pb.setJointMotorControl2(
+            self.client.setJointMotorControl2(
                 self.body,
                 link,
                 pb.POSITION_CONTROL,
                 targetPosition=self.stroke_m if closing else 0.0,
                 force=self.force_limit,
                 maxVelocity=self.closing_speed,
-                physicsClientId=self.client,
             )
 
     def feedback(self) -> tuple[bool, bool]:
         """The reed switches of the cylinder: (open, closed), see GripperBuild."""
-        q = [pb.getJointState(self.body, j, physicsClientId=self.client)[0] for j in self.JAWS]
+        q = [self.client.getJointState(self.body, j)[0] for j in self.JAWS]
         opened = all(travel <= self.build.opened_switch_mm * MM for travel in q)
         closed = all(travel >= self.build.closed_switch_mm * MM for travel in q)
         return opened, closed
 
     def gap_m(self) -> float:
         """The distance between the jaws' faces."""
-        q = [pb.getJointState(self.body, j, physicsClientId=self.client)[0] for j in self.JAWS]
+        q = [self.client.getJointState(self.body, j)[0] for j in self.JAWS]
         return self.aperture_m - q[0] - q[1]
 
     def tcp(self) -> tuple[np.ndarray, np.ndarray]:
         """The measured TCP: rotation matrix and position (m) in the world."""
-        state = pb.getLinkState(
-            self.body, self.TCP, computeForwardKinematics=1, physicsClientId=self.client
-        )
-        r = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+        state = self.client.getLinkState(self.body, self.TCP, computeForwardKinematics=1)
+        r = matrix_from_quaternion(state[5])
         return r, np.array(state[4])
-
-
-def _quaternion(r: np.ndarray) -> tuple[float, float, float, float]:
-    """The quaternion (x, y, z, w) of a rotation matrix."""
-    from krlgen.model.frames import abc_from_matrix
-
-    a, b, c = abc_from_matrix(tuple(tuple(float(v) for v in row) for row in r))
-    return pb.getQuaternionFromEuler([math.radians(c), math.radians(b), math.radians(a)])

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import Self
 
 import numpy as np
-import pybullet as pb
 
 from krlgen.model.cell import Cell
 from krlgen.model.frames import Frame, abc_from_matrix
@@ -36,6 +35,7 @@ from verifier.cell.barriers import (
     distance_factor,
     reflex_bundle,
 )
+from verifier.cell.bullet import BulletClient, pb
 from verifier.cell.cable import CABLE_GROUP, SOLID_GROUP, Cable, CableModel, CableShape, settle
 from verifier.cell.gripper import Gripper, GripperBuild
 from verifier.cell.ideal_cell import IdealCell
@@ -48,11 +48,11 @@ MM = 0.001
 
 @dataclass(frozen=True)
 class Physics:
-    """The solver settings sim-facts.md (section 3) measured as stable and fast enough."""
+    """The solver settings measured as stable and fast enough (docs/sources.md, "PyBullet")."""
 
     dt_s: float = 0.004
     solver_iterations: int = 10
-    contact_erp: float = 0.02  # the default flings a pinched cable (pitfall 8)
+    contact_erp: float = 0.02  # the default flings a pinched cable at up to 80 m/s
     friction_erp: float = 0.02
 
 
@@ -129,23 +129,17 @@ class CellSim:
 
         # PyBullet's window only where there is a display to show it on.
         self.gui = gui and bool(os.environ.get("DISPLAY"))
-        self.client = pb.connect(pb.GUI if self.gui else pb.DIRECT)
-        if self.client < 0:
-            raise RuntimeError("PyBullet could not connect (a GUI may be open already)")
-        cid = self.client
+        self.client = cid = BulletClient(gui=self.gui)
         if self.gui:
-            pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=cid)
-            pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0, physicsClientId=cid)
-            pb.resetDebugVisualizerCamera(
-                1.6, 60.0, -20.0, list(fixture_world - [0, 0, 0.3]), physicsClientId=cid
-            )
-        pb.setGravity(0, 0, -9.81, physicsClientId=cid)
-        pb.setPhysicsEngineParameter(
+            cid.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
+            cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0)
+            cid.resetDebugVisualizerCamera(1.6, 60.0, -20.0, list(fixture_world - [0, 0, 0.3]))
+        cid.setGravity(0, 0, -9.81)
+        cid.setPhysicsEngineParameter(
             fixedTimeStep=physics.dt_s,
             numSolverIterations=physics.solver_iterations,
             contactERP=physics.contact_erp,
             frictionERP=physics.friction_erp,
-            physicsClientId=cid,
         )
         self.arm = Arm(cid, self.model, arm)
         self.arm.place(self.start_axes)
@@ -165,20 +159,16 @@ class CellSim:
                 c.bending_stiffness,
                 cable_model,
             )
-        beam = pb.createCollisionShape(
-            pb.GEOM_BOX, halfExtents=[0.05, 0.2, 0.02], physicsClientId=cid
+        beam = cid.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.05, 0.2, 0.02])
+        self.gallows = cid.createMultiBody(
+            0, beam, basePosition=list(fixture_world + [0, 0, 0.035])
         )
-        self.gallows = pb.createMultiBody(
-            0, beam, basePosition=list(fixture_world + [0, 0, 0.035]), physicsClientId=cid
-        )
-        pb.setCollisionFilterGroupMask(
-            self.gallows, -1, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP, physicsClientId=cid
-        )
+        cid.setCollisionFilterGroupMask(self.gallows, -1, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP)
         if self.cable is not None:
             settle(cid, self.cable, physics.dt_s)
-        self._settled = pb.saveState(physicsClientId=cid)
+        self._settled = cid.saveState()
         if self.gui:
-            pb.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1, physicsClientId=cid)
+            cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
 
         geometry = IdealCell(cell)  # B1's lens and line of sight in the TCP frame, as there
         self._lens = np.array(geometry.lens_tool) * MM
@@ -225,7 +215,7 @@ class CellSim:
 
     def reset(self, axes: tuple[float, ...] | None = None, time_s: float = 0.0) -> None:
         """Back to the settled cell, the gripper open at `axes` (default: the start pose)."""
-        pb.restoreState(self._settled, physicsClientId=self.client)
+        self.client.restoreState(self._settled)
         joints = self._start_joints if axes is None else self._joints(axes)
         self.gripper.place(joints)
         self.gripper.command(closing=False)
@@ -328,7 +318,7 @@ class CellSim:
             self.arm.drive(now, axis_speed)
             if self.cable is not None:
                 self.cable.apply_bending()
-            pb.stepSimulation(physicsClientId=self.client)
+            self.client.stepSimulation()
             self.time_s = t0 + k * dt
             self._sense()
             self._watch_contacts()
@@ -343,11 +333,10 @@ class CellSim:
 
     def _sense(self) -> None:
         r, p = self.gripper.tcp()
-        hits = pb.rayTestBatch(
+        hits = self.client.rayTestBatch(
             (self._rays_from @ r.T + p).tolist(),
             (self._rays_to @ r.T + p).tolist(),
             collisionFilterMask=CABLE_GROUP,
-            physicsClientId=self.client,
         )
         body = self.cable.body if self.cable is not None else None  # no cable: no hits
         light = self._reflex_light([hit for hit in hits[:7] if hit[0] == body], r, p)
@@ -387,14 +376,10 @@ class CellSim:
         if self.cable is None:
             return
         if not self.arm_touched and _touching(
-            pb.getContactPoints(
-                bodyA=self.cable.body, bodyB=self.arm.body, physicsClientId=self.client
-            )
+            self.client.getContactPoints(bodyA=self.cable.body, bodyB=self.arm.body)
         ):
             self.arm_touched = True
-        contacts = pb.getContactPoints(
-            bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
-        )
+        contacts = self.client.getContactPoints(bodyA=self.cable.body, bodyB=self.gripper.body)
         touching = _touching(contacts)
         if not touching:
             return
@@ -478,7 +463,7 @@ class CellSim:
         """One physics step after the program has ended: the robot and the jaws keep their
         commands, the cable its bending springs."""
         self.cable.apply_bending()
-        pb.stepSimulation(physicsClientId=self.client)
+        self.client.stepSimulation()
 
     def _settle_jaws(self, longest_s: float = 0.5) -> None:
         """Step on, the robot holding still, until the jaws stop moving: a cable wedged across
@@ -504,8 +489,8 @@ class CellSim:
         n = self.PRESS_WINDOW_STEPS
         for _ in range(n):
             self._step_holding()
-            for contact in pb.getContactPoints(
-                bodyA=self.cable.body, bodyB=self.gripper.body, physicsClientId=self.client
+            for contact in self.client.getContactPoints(
+                bodyA=self.cable.body, bodyB=self.gripper.body
             ):
                 if contact[4] in press:
                     press[contact[4]] += contact[9] / n
@@ -513,9 +498,7 @@ class CellSim:
 
     def close(self) -> None:
         """Disconnect the PyBullet client."""
-        if self.client is not None and pb.isConnected(self.client):
-            pb.disconnect(self.client)
-        self.client = None
+        self.client.disconnect()
 
     def __enter__(self) -> Self:
         return self

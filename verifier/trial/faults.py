@@ -1,6 +1,6 @@
 """Fault injection (`krlgen verify --fault NAME`, `--faults all`): the physical cell with a device
 broken or a cable that is not what the program expects, and whether the program then does what
-skill.md demands.
+the skill's error handling demands.
 
 Each fault changes the cell in one place, and `verify.trial` applies it there:
 
@@ -16,7 +16,7 @@ A fault may be several at once (`Combined`): two devices failing together, when 
 reaches a branch of the program's error handling.
 
 The parameters come from the cell file's `faults` section. Each fault names the result codes the
-program may end with (`expected`, each with the error of skill.md or the check of the program
+program may end with (`expected`, each with the method's error or the check of the program
 that gives it); a fault the program may survive (a swinging cable, a late detection) names none,
 and then the program is only required to say what the cell shows. A silent failure (RES_OK with
 nothing held) or a runtime error of the program is never handled.
@@ -39,7 +39,7 @@ class Fault:
 
     name = ""
     what = ""  # what it does to the cell, in one line
-    # The results skill.md demands, each with the reason; empty: any the cell agrees with.
+    # The results the skill must end with, each with the reason; empty: any the cell agrees with.
     expected: ClassVar[dict[str, str]] = {}
     with_cable = True
     robot_stays = False  # True: the program must end without moving the robot at all
@@ -408,7 +408,7 @@ class SwingingCable(Fault):
         controller.tick_hooks.append(lambda c: self._push(c, sim))
 
     def _push(self, controller, sim) -> None:
-        import pybullet as pb
+        from verifier.cell.bullet import pb
 
         if self.pushed or controller.time_s < self.at_s - 1e-9:
             return
@@ -425,32 +425,23 @@ class SwingingCable(Fault):
 
         speed = self.amplitude_mm / 1000 * 1.2025 * math.sqrt(G / length) / mode(grasp)
         turn = (push[1], -push[0], 0.0)  # push x up: a link whose lower end moves faster
-        states = pb.getLinkStates(cable.body, cable.joints, physicsClientId=sim.client)
+        states = sim.client.getLinkStates(cable.body, cable.joints)
         dt = sim.physics.dt_s
         seg = cable.segment_m
         for link, state in zip(cable.joints, states):
             centre = state[0]
             below = top - centre[2]
-            inertia = pb.getDynamicsInfo(cable.body, link, physicsClientId=sim.client)[2][0]
+            inertia = sim.client.getDynamicsInfo(cable.body, link)[2][0]
             # Each link's momentum and spin in the mode, given over the next physics step only
             # (PyBullet clears external forces after it). The links' raised rotational inertia
             # (verifier.cell.cable) would take up much of a push without the spin.
             force = cable.segment_mass * speed * mode(below) / dt
             spin = speed * (mode(below + seg / 2) - mode(below - seg / 2)) / seg
-            pb.applyExternalForce(
-                cable.body,
-                link,
-                [force * c for c in push],
-                list(centre),
-                pb.WORLD_FRAME,
-                physicsClientId=sim.client,
+            sim.client.applyExternalForce(
+                cable.body, link, [force * c for c in push], list(centre), pb.WORLD_FRAME
             )
-            pb.applyExternalTorque(
-                cable.body,
-                link,
-                [inertia * spin / dt * c for c in turn],
-                pb.WORLD_FRAME,
-                physicsClientId=sim.client,
+            sim.client.applyExternalTorque(
+                cable.body, link, [inertia * spin / dt * c for c in turn], pb.WORLD_FRAME
             )
 
 

@@ -221,25 +221,22 @@ class TrialRecorder:
 
 def _colour_cell(sim, cell: Cell) -> None:
     """Colours for the pictures (the physics does not see them)."""
-    import pybullet as pb
 
     cid = sim.client
     colour = CABLE_COLOURS.get(cell.cable.surface, CABLE_COLOURS["coloured_bundle"])
     if sim.cable is not None:
         for link in range(-1, sim.cable.n):
-            pb.changeVisualShape(sim.cable.body, link, rgbaColor=colour, physicsClientId=cid)
-    pb.changeVisualShape(
-        sim.gripper.body, sim.gripper.TCP, rgbaColor=HOUSING_COLOUR, physicsClientId=cid
-    )
+            cid.changeVisualShape(sim.cable.body, link, rgbaColor=colour)
+    cid.changeVisualShape(sim.gripper.body, sim.gripper.TCP, rgbaColor=HOUSING_COLOUR)
     for link in sim.gripper.JAWS:
-        pb.changeVisualShape(sim.gripper.body, link, rgbaColor=JAW_COLOUR, physicsClientId=cid)
-    pb.changeVisualShape(sim.gallows, -1, rgbaColor=GALLOWS_COLOUR, physicsClientId=cid)
+        cid.changeVisualShape(sim.gripper.body, link, rgbaColor=JAW_COLOUR)
+    cid.changeVisualShape(sim.gallows, -1, rgbaColor=GALLOWS_COLOUR)
 
 
 def render_view(sim, cell: Cell, what: str, caption: str) -> View:
     """The cell now, seen from the side of the feed with the gripper and the cable in the
     picture, with B1's line of sight and B2's beam."""
-    import pybullet as pb
+    from verifier.cell.bullet import pb
 
     r, p = sim.gripper.tcp()
     cable = sim.cable.point_at_height(float(p[2])) if sim.cable is not None else None
@@ -254,7 +251,7 @@ def render_view(sim, cell: Cell, what: str, caption: str) -> View:
     width, height = VIEW_SIZE_PX
     view = pb.computeViewMatrix(eye.tolist(), target.tolist(), [0.0, 0.0, 1.0])
     projection = pb.computeProjectionMatrixFOV(45.0, width / height, 0.02, 5.0)
-    _, _, rgba, _, _ = pb.getCameraImage(
+    _, _, rgba, _, _ = sim.client.getCameraImage(
         width,
         height,
         view,
@@ -263,7 +260,6 @@ def render_view(sim, cell: Cell, what: str, caption: str) -> View:
         lightDirection=(eye - target + [0.0, 0.0, 1.0]).tolist(),
         shadow=0,
         flags=pb.ER_NO_SEGMENTATION_MASK,
-        physicsClientId=sim.client,
     )
     rgb = np.reshape(np.asarray(rgba, dtype=np.uint8), (height, width, 4))[:, :, :3].copy()
 
