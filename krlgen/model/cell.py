@@ -17,6 +17,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from krlgen.model.controllers import PROFILES
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.frames import Frame, rotate
 from krlgen.model.literals import check_krl_text, krl_name_problem
@@ -80,7 +81,11 @@ class Robot(Section):
     tool: FrameSpec
 
 
-IoNumber = Annotated[int, Field(ge=1, le=8192)]
+# Each key on its own may name any I/O, interrupt or timer some profile has; whether this cell's
+# profile has it is a consistency check (consistency_problems).
+IoNumber = Annotated[
+    int, Field(ge=1, le=max(max(p.wired_inputs, p.outputs) for p in PROFILES.values()))
+]
 
 
 class Io(Section):
@@ -128,7 +133,13 @@ class Barriers(Section):
     b2: OneWayBarrier = OneWayBarrier()
 
 
-InterruptNumber = Annotated[int, Field(ge=1, le=128)]
+InterruptNumber = Annotated[
+    int,
+    Field(
+        ge=min(p.interrupt_numbers.start for p in PROFILES.values()),
+        le=max(p.interrupt_numbers.stop - 1 for p in PROFILES.values()),
+    ),
+]
 
 
 class Interrupts(Section):
@@ -161,7 +172,7 @@ class Skill(Section):
     retry_feed_scale: quantity(DIMENSIONLESS, gt=0, lt=1) = 0.5
     max_feed_length: quantity(LENGTH, gt=0, le=3000) = 150.0
     latency_compensation: bool = False
-    guard_timer: Annotated[int, Field(ge=1, le=64)] = 1
+    guard_timer: Annotated[int, Field(ge=1, le=max(p.timers for p in PROFILES.values()))] = 1
     guard_margin: quantity(TIME, ge=0, le=1) = 0.04
     interrupts: Interrupts = Interrupts()
 
@@ -339,12 +350,7 @@ def _dot(p: tuple[float, ...], q: tuple[float, ...]) -> float:
     return sum(a * b for a, b in zip(p, q))
 
 
-# The controller's limits per KSS profile. KR C1 numbers are assumptions (README, "Model
-# assumptions"): the I/O count of the KR C1 and its number of timers are not in our sources, so
-# the smallest plausible values are used, which any later controller also accepts.
-IO_COUNT = {"krc1": 1024, "krc2": 4096, "krc4": 8192}
-TIMER_COUNT = {"krc1": 16, "krc2": 32, "krc4": 64}
-PROFILE_OF_CONTROLLER = {"KR C1": "krc1", "KR C2": "krc2", "KR C4": "krc4"}
+PROFILE_OF_CONTROLLER = {p.controller: p.name for p in PROFILES.values()}
 
 # Names the generated module uses itself; the module may not be called like one of them.
 GENERATED_NAMES = frozenset(
@@ -369,14 +375,21 @@ GENERATED_NAMES = frozenset(
 )
 
 
-def interrupt_problem(number: int, profile: str) -> str | None:
-    """Why `number` may not be a user interrupt on this controller, or None."""
-    if number == 3:
-        return "3 is reserved: the standard programs declare IR_STOPM ($STOPMESS) with it"
-    if 40 <= number <= 80:
-        return f"{number} lies in 40..80, which the controller reserves for the system"
-    if number == 19 and profile == "krc4":
-        return "19 is taken by the brake test on KSS 8"
+def io_problem(number: int, direction: str, profile: str) -> str | None:
+    """Why a device cannot be wired to input or output `number` (direction "in" or "out") of
+    this controller, or None."""
+    facts = PROFILES[profile]
+    if direction == "out":
+        if number > facts.outputs:
+            return f"{number} is beyond the {facts.outputs} outputs of profile {profile}"
+        return None
+    if number > facts.inputs:
+        return f"{number} is beyond the {facts.wired_inputs} inputs of profile {profile}"
+    if number > facts.wired_inputs:
+        return (
+            f"$IN[{number}] is the controller's own input on profile {profile}, "
+            f"not one a device can be wired to (1..{facts.wired_inputs})"
+        )
     return None
 
 
@@ -389,6 +402,7 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
 
     robot, io, skill, b1, b2 = cell.robot, cell.io, cell.skill, cell.barriers.b1, cell.barriers.b2
     profile = robot.kss_profile
+    facts = PROFILES[profile]
     model = MODELS[robot.model]
 
     if PROFILE_OF_CONTROLLER[robot.controller] != profile:
@@ -399,7 +413,7 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         )
 
     # Strings that reach the KRL files.
-    name_problem = krl_name_problem(skill.name)
+    name_problem = krl_name_problem(skill.name, facts.name_max)
     if name_problem:
         add(("skill", "name"), name_problem)
     elif skill.name.upper() in GENERATED_NAMES:
@@ -420,12 +434,10 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         "b2_in",
     ):
         number = getattr(io, key)
-        if number is not None and number > IO_COUNT[profile]:
-            add(
-                ("io", key),
-                f"{number} is beyond the {IO_COUNT[profile]} "
-                f"{'outputs' if key.endswith('out') else 'inputs'} of profile {profile}",
-            )
+        direction = "out" if key.endswith("_out") else "in"
+        problem = None if number is None else io_problem(number, direction, profile)
+        if problem:
+            add(("io", key), problem)
     if io.gripper_open_out == io.gripper_close_out:
         add(("io", "gripper_close_out"), "is the same output as gripper_open_out")
     inputs = {
@@ -526,11 +538,11 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
             f"{skill.max_feed_length:g} mm is too short: B2 must be able to pass a "
             f"cable at the far end of B1's range, {reach_needed:g} mm away",
         )
-    if skill.guard_timer > TIMER_COUNT[profile]:
+    if skill.guard_timer > facts.timers:
         add(
             ("skill", "guard_timer"),
             f"$TIMER[{skill.guard_timer}] does not exist "
-            f"on profile {profile} ({TIMER_COUNT[profile]} timers)",
+            f"on profile {profile} ({facts.timers} timers)",
         )
 
     sim = cell.simulation
@@ -551,7 +563,7 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     # Interrupts.
     numbers: dict[int, str] = {}
     for key, number in skill.interrupts.model_dump().items():
-        problem = interrupt_problem(number, profile)
+        problem = facts.interrupt_problem(number)
         if problem:
             add(("skill", "interrupts", key), problem)
         elif number in numbers:

@@ -13,7 +13,6 @@ from typing import Any
 
 from krlgen.model.frames import Frame
 
-KRL_NAME_MAX = 24
 TEXT_MAX = 80
 
 # Words KRL reserves (statements, types, operators): no module may be called like that.
@@ -114,14 +113,15 @@ RESERVED_WORDS = frozenset(
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 
-def krl_name_problem(name: str) -> str | None:
-    """Why `name` cannot be a KRL name (module, variable), or None when it can."""
+def krl_name_problem(name: str, name_max: int) -> str | None:
+    """Why `name` cannot be a KRL name (module, variable) on a controller that allows names of
+    `name_max` characters, or None when it can."""
     if not _NAME.match(name):
         if name.startswith("$"):
             return f"{name!r} starts with '$', which KRL keeps for system variables"
         return f"{name!r} is no KRL name: a letter or '_' first, then letters, digits or '_'"
-    if len(name) > KRL_NAME_MAX:
-        return f"{name!r} has {len(name)} characters, KRL allows at most {KRL_NAME_MAX}"
+    if len(name) > name_max:
+        return f"{name!r} has {len(name)} characters, KRL allows at most {name_max}"
     if name.upper() in RESERVED_WORDS:
         return f"{name!r} is a KRL keyword"
     return None

@@ -80,7 +80,7 @@ BUILTIN_FUNCTIONS: dict[str, Callable] = {
     "COS": lambda x: math.cos(math.radians(x)),
     "TAN": lambda x: math.tan(math.radians(x)),
     "ACOS": lambda x: math.degrees(_math(math.acos, x, "ACOS outside -1..1")),
-    # ATAN2(Y, X) like C; the reference is unsure of KUKA's order (README, model assumptions).
+    # ATAN2(Y, X) like C; KUKA's order is not certain (docs/model-assumptions.md).
     "ATAN2": lambda y, x: math.degrees(math.atan2(y, x)),
 }
 
@@ -106,6 +106,7 @@ class Interpreter:
         self.continue_next = False
         self.statements_run = 0
         self._stops: dict[int, bool] = {}
+        self._stop_types = ast.statement_types(machine.facts.advance_stop_statements)
 
     # ------------------------------------------------------------------ names
 
@@ -394,11 +395,11 @@ class Interpreter:
             raise exc.at(frame.module.file, stmt.line) from None
 
     def stops_advance(self, stmt: ast.Statement, frame: Frame) -> bool:
-        """Whether the statement touches what stops the advance run (krl-reference 6.2)."""
+        """Whether the statement touches what stops the advance run (I/O, imports, positions)."""
         key = id(stmt)
         cached = self._stops.get(key)
         if cached is None:
-            cached = isinstance(stmt, (ast.WaitFor, ast.WaitSec, ast.Halt, ast.Pulse))
+            cached = isinstance(stmt, self._stop_types)
             if not cached and not isinstance(
                 stmt,
                 (ast.InterruptDecl, ast.If, ast.While, ast.Repeat, ast.Switch, ast.For, ast.Loop),

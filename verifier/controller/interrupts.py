@@ -1,9 +1,10 @@
 """Interrupts: declarations with their scope, ON/OFF/ENABLE/DISABLE, edge detection, the queue.
 
-Model (krl-reference 7; the README lists the choices):
+Model (docs/sources.md has the sources, docs/model-assumptions.md the choices):
 - `INTERRUPT DECL` is a statement; it belongs to the frame that ran it and disappears when that
   frame returns (or RESUME unwinds it), unless it is GLOBAL. Declaring a number again replaces it.
-- At most 32 declared and 16 switched on; numbers 3 and 40..80 are the system's.
+- How many may be declared and switched on, and which numbers are the system's, are the
+  controller's facts (krlgen.model.controllers).
 - The condition is evaluated once per IPO tick; a FALSE -> TRUE edge fires. `INTERRUPT ON` takes
   the condition's value at that moment as the last one, so a condition already TRUE does not fire.
 - A firing latches $POS_INT/$AXIS_INT at the detecting tick. While DISABLEd one edge is stored
@@ -16,11 +17,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from krlgen.model.controllers import ControllerProfile
 from verifier.controller.values import KrlRuntimeError
 from verifier.krl import ast
-
-DECLARED_MAX = 32
-ACTIVE_MAX = 16
 
 
 @dataclass(eq=False)
@@ -46,27 +45,24 @@ class Firing:
     pose: dict = field(default_factory=dict)
 
 
-def check_number(number: int, handler: str) -> None:
-    """Raise the controller's error for a number user programs may not declare."""
-    if number == 3 and handler.upper() == "IR_STOPM":
-        return
-    if not 1 <= number <= 128 or number == 3 or 40 <= number <= 80:
-        raise KrlRuntimeError(f"interrupt {number}: not a user interrupt (1, 2, 4..39, 81..128)")
-
-
 class Interrupts:
     """The interrupt table of the robot interpreter."""
 
-    def __init__(self, evaluate, latch):
+    def __init__(self, evaluate, latch, facts: ControllerProfile):
+        self.facts = facts
         self.table: dict[int, Declared] = {}
         self.pending: list[Firing] = []
         self._evaluate = evaluate  # (expr, frame) -> bool
         self._latch = latch  # (declared) -> Firing at this tick
 
     def declare(self, stmt: ast.InterruptDecl, frame, number: int) -> None:
-        check_number(number, stmt.handler.name)
-        if number not in self.table and len(self.table) >= DECLARED_MAX:
-            raise KrlRuntimeError(f"more than {DECLARED_MAX} interrupts declared")
+        if self.facts.interrupt_problem(number, stmt.handler.name) is not None:
+            raise KrlRuntimeError(
+                f"interrupt {number}: not a user interrupt ({self.facts.user_interrupts})"
+            )
+        most = self.facts.declared_interrupts_max
+        if number not in self.table and len(self.table) >= most:
+            raise KrlRuntimeError(f"more than {most} interrupts declared")
         self.table[number] = Declared(number, stmt.condition, stmt.handler, frame, stmt.is_global)
 
     def _targets(self, number: int | None, action: str) -> list[Declared]:
@@ -83,8 +79,9 @@ class Interrupts:
         for declared in self._targets(number, action):
             if action == "ON":
                 if not declared.on:
-                    if sum(d.on for d in self.table.values()) >= ACTIVE_MAX:
-                        raise KrlRuntimeError(f"more than {ACTIVE_MAX} interrupts on at once")
+                    most = self.facts.active_interrupts_max
+                    if sum(d.on for d in self.table.values()) >= most:
+                        raise KrlRuntimeError(f"more than {most} interrupts on at once")
                     declared.on = True
                     declared.enabled = True
                     declared.last = self._value(declared)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from krlgen.model.controllers import PROFILES
 from krlgen.model.robot import KR15, RobotModel
 from verifier.controller.interpreter import Frame, Interpreter, ResumeUnwind, Wait
 from verifier.controller.interrupts import Firing, Interrupts
@@ -20,16 +21,14 @@ from verifier.controller.kinematics import KinematicsError
 from verifier.controller.motion import MainRun
 from verifier.controller.motion_statements import MotionStatements, Trigger
 from verifier.controller.storage import Program, Ref
-from verifier.controller.system_state import ADVANCE_STOP_VARS, SystemState
+from verifier.controller.system_state import SystemState
 from verifier.controller.values import UNSET, EnumValue, KrlRuntimeError, KrlType, predefined_types
 from verifier.krl import ast
 from verifier.krl.program_tree import ProgramTree
 
-IO_SIZE = {"krc1": 1026, "krc2": 4096, "krc4": 8192}
-TIMERS = {"krc1": 16, "krc2": 32, "krc4": 64}
 HOME = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)
 
-__all__ = ["ADVANCE_STOP_VARS", "HOME", "Controller", "RunResult"]
+__all__ = ["HOME", "Controller", "RunResult"]
 
 
 class ResumeRequest(Exception):
@@ -80,10 +79,11 @@ class Controller(SystemState, MotionStatements):
     ):
         self.model = model
         self.profile = profile
+        self.facts = PROFILES[profile]
         self.tick_s = tick_s
         self.input_delay_s = input_delay_s
         self.statement_budget = statement_budget
-        self.max_call_depth = 20
+        self.max_call_depth = self.facts.call_depth_max
         self.time_s = 0.0
         self.events: list[dict] = []
         self.trace_lines: list[dict] | None = [] if trace else None
@@ -93,19 +93,20 @@ class Controller(SystemState, MotionStatements):
         self._constants = Interpreter(_Types(predefined_types()), self)
         self.program = Program(tree, self.const_eval)
         self.interp = Interpreter(self.program, self)
-        self.interrupts = Interrupts(self._evaluate_condition, self._latch)
+        self.interrupts = Interrupts(self._evaluate_condition, self._latch, self.facts)
         self.main_run = MainRun(model, tuple(axes), tick_s)
-        size = IO_SIZE[profile]
-        self.inputs_seen = [False] * (size + 1)
+        # Element 0 of each list is unused: KRL counts from 1.
+        facts = self.facts
+        self.inputs_seen = [False] * (facts.inputs + 1)
         self._changes: dict[int, list[tuple[float, bool]]] = {}
-        self.outputs = [False] * (size + 1)
-        self.timers = [0] * (TIMERS[profile] + 1)
-        self.timer_stopped = [True] * (TIMERS[profile] + 1)
-        self.flags = [False] * 1025
-        self.cycflags = [False] * 33
+        self.outputs = [False] * (facts.outputs + 1)
+        self.timers = [0] * (facts.timers + 1)
+        self.timer_stopped = [True] * (facts.timers + 1)
+        self.flags = [False] * (facts.flags + 1)
+        self.cycflags = [False] * (facts.cyclic_flags + 1)
         self._cycflag_exprs: dict[int, tuple[ast.Expr, Frame]] = {}
-        self.analog_in = [0.0] * 33
-        self.analog_out = [0.0] * 33
+        self.analog_in = [0.0] * (facts.analog_inputs + 1)
+        self.analog_out = [0.0] * (facts.analog_outputs + 1)
         self.pulses: list[tuple[float, Ref, object]] = []
         self.threads: list[Thread] = []
         self.current: Thread | None = None
@@ -170,7 +171,7 @@ class Controller(SystemState, MotionStatements):
         thread = self.current
         if thread is not None and thread.firing is not None:
             # An interrupt or trigger program plans no motion of its own: its advance-run stops
-            # do not wait for the interrupted motion, only for a BRAKE to end (README).
+            # do not wait for the interrupted motion, only for a BRAKE to end (assumed).
             return Wait("advance-run stop", lambda: not self.main_run.braking)
         return Wait("advance-run stop", lambda: self.main_run.at_rest)
 
@@ -179,7 +180,7 @@ class Controller(SystemState, MotionStatements):
             raise KrlRuntimeError(
                 "Instruction inadmissible: BRAKE outside an interrupt program", 1425
             )
-        if mode == "FF" and self.profile != "krc4":
+        if mode == "FF" and not self.facts.has_statement("BRAKE FF"):
             raise KrlRuntimeError(f"BRAKE FF does not exist on profile {self.profile}")
         if self.main_run.moving:
             self.main_run.brake(fast=mode in ("F", "FF"))
@@ -207,7 +208,7 @@ class Controller(SystemState, MotionStatements):
                 f"already back in {declaring.routine.name}, which declared "
                 f"interrupt {thread.firing.declared.number}"
             )
-        if self.main_run.moving:  # RESUME without BRAKE: stop on the path first (README)
+        if self.main_run.moving:  # RESUME without BRAKE: stop on the path first (an assumption)
             self.main_run.brake(fast=False)
             yield Wait("RESUME", lambda: not self.main_run.moving)
         raise ResumeRequest(declaring)

@@ -26,13 +26,6 @@ from verifier.controller.values import (
 )
 from verifier.krl import ast
 
-# System variables whose access stops the advance run (krl-reference 6.2; the position variables
-# are listed there as [M], taken as stopping here, see the README's model assumptions).
-ADVANCE_STOP_VARS = frozenset(
-    """$IN $OUT $ANIN $ANOUT $POS_ACT $AXIS_ACT $POS_INT $AXIS_INT $POS_RET $AXIS_RET $POS_BACK
-    $POS_FOR $AXIS_BACK $AXIS_FOR""".split()  # noqa: SIM905
-)
-
 
 class SystemState:
     """System variables and I/O of a controller (mixed into Controller, which sets the fields)."""
@@ -47,7 +40,7 @@ class SystemState:
 
         null = frame_value(KFrame())
         cells = {
-            # The values BAS(#INITMOV) sets from $CONFIG's defaults (krl-reference 5.2).
+            # The values BAS(#INITMOV) sets from $CONFIG's defaults (KSS 8's $CONFIG.DAT).
             "$VEL": cell("$VEL", "CP", {"CP": 2.0, "ORI1": 200.0, "ORI2": 200.0}),
             "$ACC": cell("$ACC", "CP", {"CP": 2.3, "ORI1": 100.0, "ORI2": 100.0}),
             "$APO": cell("$APO", "CONT", {"CVEL": 100, "CPTP": 50, "CDIS": 3.0, "CORI": 5.0}),
@@ -79,45 +72,21 @@ class SystemState:
         cell = self._read_only_cells.get(name)
         if cell is not None:
             return ReadOnly(CellRef(cell, types), name)
-        io = len(self.outputs) - 1
-        if name == "$IN":
-            return SystemArray("$IN", KrlType("BOOL", (io,)), self._input)
-        if name == "$OUT":
-            return SystemArray(
-                "$OUT", KrlType("BOOL", (io,)), lambda i: self.outputs[i], self._set_output
-            )
-        if name == "$TIMER":
-            return SystemArray(
-                "$TIMER",
-                KrlType("INT", (len(self.timers) - 1,)),
-                lambda i: self.timers[i],
-                self._set_timer,
-            )
-        if name == "$TIMER_STOP":
-            return SystemArray(
-                "$TIMER_STOP",
-                KrlType("BOOL", (len(self.timers) - 1,)),
-                lambda i: self.timer_stopped[i],
-                self._stop_timer,
-            )
-        if name == "$TIMER_FLAG":
-            return SystemArray(
-                "$TIMER_FLAG",
-                KrlType("BOOL", (len(self.timers) - 1,)),
-                lambda i: self.timers[i] >= 0,
-            )
-        if name == "$FLAG":
-            return SystemArray(
-                "$FLAG", KrlType("BOOL", (1024,)), lambda i: self.flags[i], self._set_flag
-            )
-        if name == "$CYCFLAG":
-            return SystemArray("$CYCFLAG", KrlType("BOOL", (32,)), lambda i: self.cycflags[i])
-        if name == "$ANIN":
-            return SystemArray("$ANIN", KrlType("REAL", (32,)), lambda i: self.analog_in[i])
-        if name == "$ANOUT":
-            return SystemArray(
-                "$ANOUT", KrlType("REAL", (32,)), lambda i: self.analog_out[i], self._set_analog_out
-            )
+        arrays = {
+            "$IN": ("BOOL", self._input, None),
+            "$OUT": ("BOOL", lambda i: self.outputs[i], self._set_output),
+            "$TIMER": ("INT", lambda i: self.timers[i], self._set_timer),
+            "$TIMER_STOP": ("BOOL", lambda i: self.timer_stopped[i], self._stop_timer),
+            "$TIMER_FLAG": ("BOOL", lambda i: self.timers[i] >= 0, None),
+            "$FLAG": ("BOOL", lambda i: self.flags[i], self._set_flag),
+            "$CYCFLAG": ("BOOL", lambda i: self.cycflags[i], None),
+            "$ANIN": ("REAL", lambda i: self.analog_in[i], None),
+            "$ANOUT": ("REAL", lambda i: self.analog_out[i], self._set_analog_out),
+        }
+        if name in arrays:
+            type_name, getter, setter = arrays[name]
+            size = self.facts.array_size(name)
+            return SystemArray(name, KrlType(type_name, (size,)), getter, setter)
         positions = {
             "$POS_ACT": lambda: self._pose_value(self.main_run.axes),
             "$AXIS_ACT": lambda: _axis_value(self.main_run.axes),
@@ -155,11 +124,17 @@ class SystemState:
         return frame_of(self._sys["$BASE"].value), frame_of(self._sys["$TOOL"].value)
 
     def signal_ref(self, signal: Signal) -> Ref:
+        size = self.facts.array_size(signal.array)
+        for index in (signal.first, signal.last):
+            if not 1 <= index <= size:
+                raise KrlRuntimeError(
+                    f"Array index inadmissible: {signal.array}[{index}] (1..{size})", 1409
+                )
         return _SignalRef(self, signal)
 
     def stops_advance(self, name: str, frame: Frame) -> bool:
         key = name.upper()
-        if key in ADVANCE_STOP_VARS:
+        if key in self.facts.advance_stop_variables:
             return True
         module = frame.module
         return (
@@ -170,8 +145,13 @@ class SystemState:
 
     def set_input(self, index: int, value: bool, at_s: float | None = None) -> None:
         """The physical input `index` changes to `value` at `at_s` (default: now)."""
-        if not 1 <= index < len(self.inputs_seen):
+        if not 1 <= index <= self.facts.inputs:
             raise KrlRuntimeError(f"$IN[{index}] does not exist on profile {self.profile}")
+        if index > self.facts.wired_inputs:
+            raise KrlRuntimeError(
+                f"$IN[{index}] is the controller's own input on profile {self.profile}, not one "
+                f"a device can drive (1..{self.facts.wired_inputs})"
+            )
         changes = self._changes.setdefault(index, [])
         bisect.insort(
             changes, ((self.time_s if at_s is None else at_s) + self.input_delay_s, bool(value))
@@ -224,7 +204,7 @@ class SystemState:
         self.analog_out[index] = float(value)
 
     def define_cycflag(self, index: int, expr: ast.Expr, frame: Frame) -> None:
-        if not 1 <= index < len(self.cycflags):
+        if not 1 <= index <= self.facts.cyclic_flags:
             raise KrlRuntimeError(f"Array index inadmissible: $CYCFLAG[{index}]", 1409)
         self._cycflag_exprs[index] = (expr, frame)
         self._update_cycflags()

@@ -539,3 +539,36 @@ def literal_int(expr: Expr | None) -> int | None:
     if isinstance(expr, UnaryOp) and expr.op == "-" and isinstance(expr.operand, IntLiteral):
         return -expr.operand.value
     return None
+
+
+# The keywords that begin the statements which have one, so that tables naming statements by
+# keyword (the advance-run stops in krlgen.model.controllers) can be matched against the tree.
+STATEMENT_KEYWORDS: dict[type[Statement], str] = {
+    Halt: "HALT",
+    WaitFor: "WAIT FOR",
+    WaitSec: "WAIT SEC",
+    Pulse: "PULSE",
+    Confirm: "CONFIRM",
+    Trigger: "TRIGGER",
+    AnalogIn: "ANIN",
+    AnalogOut: "ANOUT",
+    InterruptDecl: "INTERRUPT DECL",
+    InterruptSwitch: "INTERRUPT",
+    Brake: "BRAKE",
+    Resume: "RESUME",
+    Continue: "CONTINUE",
+    Exit: "EXIT",
+    Return: "RETURN",
+    Goto: "GOTO",
+    If: "IF",
+    Switch: "SWITCH",
+    For: "FOR",
+    While: "WHILE",
+    Repeat: "REPEAT",
+    Loop: "LOOP",
+}
+
+
+def statement_types(keywords: frozenset[str]) -> tuple[type[Statement], ...]:
+    """The statement classes that begin with one of `keywords` ("WAIT FOR", "HALT")."""
+    return tuple(cls for cls, keyword in STATEMENT_KEYWORDS.items() if keyword in keywords)

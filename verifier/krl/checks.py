@@ -12,14 +12,12 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field, fields
 
+from krlgen.model.controllers import PROFILES, ControllerProfile, first_profile
 from krlgen.model.diagnostics import Finding
 from verifier.krl import ast
 from verifier.krl.program_tree import KrlModule, ProgramTree
 from verifier.krl.system_vars import STANDARD_GLOBALS, SYSTEM_ROUTINES, SYSTEM_TYPES, system_var
 
-NAME_MAX = 24
-DECLARED_INTERRUPTS_MAX = 32
-ACTIVE_INTERRUPTS_MAX = 16
 SIMPLE_TYPES = {"INT", "REAL", "BOOL", "CHAR"}
 FRAME_MEMBERS = {
     "X": "REAL",
@@ -32,27 +30,12 @@ FRAME_MEMBERS = {
     "T": "INT",
 }
 GEOMETRIC_TYPES = {"FRAME", "POS", "E6POS", "E3POS"}
-# Statements that stop the advance run (krl-reference 6.2).
-ADVANCE_STOPS = (ast.WaitFor, ast.WaitSec, ast.Halt, ast.Pulse)
-# Features the KR C1 does not have (krl-reference 12), by AST shape.
-SPLINE_MOTIONS = {"SPTP", "SLIN", "SCIRC", "SLIN_REL", "SPTP_REL", "SCIRC_REL"}
 
 
 def user_interrupt_problem(number: int, handler: str, profile: str) -> str | None:
     """Why `number` may not be declared by a user program, or None."""
-    if number == 3:
-        return (
-            None
-            if handler.upper() == "IR_STOPM"
-            else ("interrupt 3 is the system's ($STOPMESS, IR_STOPM)")
-        )
-    if not 1 <= number <= 128:
-        return f"interrupt {number} is outside 1..128"
-    if 40 <= number <= 80:
-        return f"interrupt {number} lies in 40..80, which the controller reserves"
-    if number == 19 and profile == "krc4":
-        return "interrupt 19 is taken by the brake test on KSS 8"
-    return None
+    problem = PROFILES[profile].interrupt_problem(number, handler)
+    return f"interrupt {problem}" if problem else None
 
 
 @dataclass
@@ -111,6 +94,8 @@ class ModuleChecker:
         self.tree = tree
         self.module = module
         self.profile = profile
+        self.facts: ControllerProfile = PROFILES[profile]
+        self.advance_stops = ast.statement_types(self.facts.advance_stop_statements)
         self.globals = context.globals
         self.tree_routines = context.routines
         self.handlers = context.handlers
@@ -133,10 +118,10 @@ class ModuleChecker:
 
     def declare(self, scope: Scope, name: str, symbol: Symbol, file: str) -> None:
         key = name.upper()
-        if len(name) > NAME_MAX:
+        if len(name) > self.facts.name_max:
             self.report(
                 symbol.node,
-                f"{name} has {len(name)} characters, KRL allows at most {NAME_MAX}",
+                f"{name} has {len(name)} characters, KRL allows at most {self.facts.name_max}",
                 file=file,
             )
         if key in scope.symbols:
@@ -199,17 +184,18 @@ class ModuleChecker:
                 f"the first routine {routines[0].name} must be called like its file, {module.name}",
             )
         for routine in routines:
-            if routine.is_global and self.profile == "krc1":
-                self.report(routine, "GLOBAL DEF/DEFFCT does not exist on profile krc1")
+            if routine.is_global and not self.facts.has_statement("GLOBAL DEF"):
+                self.report(routine, f"GLOBAL DEF/DEFFCT does not exist on profile {self.profile}")
             self.check_routine(routine)
         self.check_interrupt_counts(routines)
         return self.findings
 
     def check_routine(self, routine: ast.Routine) -> None:
-        if len(routine.name) > NAME_MAX:
+        name_max = self.facts.name_max
+        if len(routine.name) > name_max:
             self.report(
                 routine,
-                f"{routine.name} has {len(routine.name)} characters, KRL allows at most {NAME_MAX}",
+                f"{routine.name} has {len(routine.name)} characters, KRL allows at most {name_max}",
             )
         scope = Scope()
         params = {p.name.upper() for p in routine.params}
@@ -281,10 +267,10 @@ class ModuleChecker:
         key = name.upper()
         if key in self.local_routines or key in self.tree_routines:
             return None
-        since = SYSTEM_ROUTINES.get(key)
-        if since is not None:
-            if since == "krc4" and self.profile != "krc4":
-                return f"{name} is a KSS 8 function; profile {self.profile} does not have it"
+        if key in SYSTEM_ROUTINES:
+            if not self.facts.has_system_routine(key):
+                since = first_profile(lambda p: p.has_system_routine(key))
+                return f"{name} is a {since.kss} function; profile {self.profile} does not have it"
             return None
         return f"{name} is neither a routine of this module nor declared with EXT"
 
@@ -299,8 +285,29 @@ class ModuleChecker:
                         self.report(node, problem, file=file)
                 elif isinstance(node, ast.BinaryOp):
                     self.check_operands(node, scopes, file)
+                elif isinstance(node, ast.Index):
+                    self.check_system_index(node, scopes, file)
             if isinstance(item, ast.For) and self.lookup(item.variable, scopes) is None:
                 self.report(item, f"the loop variable {item.variable} is not declared", file=file)
+
+    def check_system_index(self, node: ast.Index, scopes: list[Scope], file: str) -> None:
+        """A constant index of a system array ($OUT[1025], $TIMER[0]) must lie in the range
+        the controller has."""
+        if not isinstance(node.value, ast.Name):
+            return
+        name = node.value.name.upper()
+        symbol = self.lookup(name, scopes)
+        var = system_var(name)
+        if symbol is None or symbol.kind != "system" or not var.exists_on(self.profile):
+            return
+        for index, size in zip(node.indices, var.dims.get(self.profile, ())):
+            value = ast.literal_int(index)
+            if value is not None and not 1 <= value <= size:
+                self.report(
+                    index,
+                    f"{name}[{value}] does not exist on profile {self.profile} ({name}[1..{size}])",
+                    file=file,
+                )
 
     def type_of(self, expr: ast.Expr, scopes: list[Scope]) -> str | None:
         """The type of `expr` where it is obvious, else None."""
@@ -413,16 +420,20 @@ class ModuleChecker:
                     stmt,
                     f"{word} is only allowed in an interrupt handler; {routine.name} is not one",
                 )
-            elif isinstance(stmt, ast.Brake) and stmt.mode == "FF" and self.profile != "krc4":
+            elif (
+                isinstance(stmt, ast.Brake)
+                and stmt.mode == "FF"
+                and not self.facts.has_statement("BRAKE FF")
+            ):
                 self.report(stmt, f"BRAKE FF does not exist on profile {self.profile}")
             elif isinstance(stmt, ast.Motion):
                 self.check_motion(stmt)
             elif (
                 isinstance(stmt, ast.Trigger)
                 and stmt.reference.upper() == "PATH"
-                and self.profile == "krc1"
+                and not self.facts.has_statement("TRIGGER WHEN PATH")
             ):
-                self.report(stmt, "TRIGGER WHEN PATH does not exist on profile krc1")
+                self.report(stmt, f"TRIGGER WHEN PATH does not exist on profile {self.profile}")
             elif isinstance(stmt, ast.InterruptDecl):
                 self.check_interrupt_decl(routine, stmt, scopes)
                 number = ast.literal_int(stmt.number)
@@ -441,10 +452,11 @@ class ModuleChecker:
                     )
 
     def check_motion(self, stmt: ast.Motion) -> None:
-        if self.profile == "krc1" and (
-            stmt.kind.upper() in SPLINE_MOTIONS or stmt.with_assignments
+        kind = stmt.kind.upper()
+        if not self.facts.has_statement(kind) or (
+            stmt.with_assignments and not self.facts.has_statement("WITH")
         ):
-            self.report(stmt, f"{stmt.kind.upper()} (spline motion) does not exist on profile krc1")
+            self.report(stmt, f"{kind} (spline motion) does not exist on profile {self.profile}")
 
     def check_wait_for(self, stmt: ast.WaitFor, scopes: list[Scope]) -> None:
         condition = stmt.condition
@@ -474,7 +486,7 @@ class ModuleChecker:
 
     def check_resume_structure(self, routine: ast.Routine) -> None:
         """RESUME returns to the declaring routine: while such an interrupt is on, the advance
-        run must never stand in that routine (krl-reference 7.8). Follows the routine's
+        run must never stand in that routine (the controller refuses it). Follows the routine's
         statements in order, tracking which interrupts with a RESUME handler are on."""
         resuming: dict[int, ast.Routine] = {}
         active: set[int] = set()
@@ -508,7 +520,7 @@ class ModuleChecker:
                 if (
                     callee is not None
                     and _has_motion(callee)
-                    and not _ends_with_advance_stop(callee)
+                    and not _ends_with_advance_stop(callee, self.advance_stops)
                 ):
                     handler = resuming[min(active)]
                     self.report(
@@ -527,12 +539,13 @@ class ModuleChecker:
                     number = ast.literal_int(stmt.number)
                     if number is not None:
                         numbers.setdefault(number, stmt)
-        if len(numbers) > DECLARED_INTERRUPTS_MAX:
-            extra = sorted(numbers)[DECLARED_INTERRUPTS_MAX]
+        most = self.facts.declared_interrupts_max
+        if len(numbers) > most:
+            extra = sorted(numbers)[most]
             self.report(
                 numbers[extra],
                 f"{len(numbers)} interrupts are declared in {self.module.name}; "
-                f"the controller allows {DECLARED_INTERRUPTS_MAX}",
+                f"the controller allows {most}",
             )
 
     # ------------------------------------------------------------------ labels
@@ -617,15 +630,16 @@ def _has_motion(routine: ast.Routine) -> bool:
     return any(isinstance(s, ast.Motion) for s in statements(routine.body))
 
 
-def _ends_with_advance_stop(routine: ast.Routine) -> bool:
-    """Whether an advance-run stop follows the last motion of `routine` at its top level."""
+def _ends_with_advance_stop(routine: ast.Routine, stops: tuple[type[ast.Statement], ...]) -> bool:
+    """Whether an advance-run stop (one of the statement types `stops`) follows the last motion
+    of `routine` at its top level."""
     seen_stop = False
     for stmt in routine.body:
         if isinstance(stmt, ast.Motion) or any(
             isinstance(s, ast.Motion) for s in statements((stmt,))
         ):
             seen_stop = False
-        if isinstance(stmt, ADVANCE_STOPS):
+        if isinstance(stmt, stops):
             seen_stop = True
     return seen_stop
 

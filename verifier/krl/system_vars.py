@@ -2,64 +2,74 @@
 
 One table for the static checks (is the name declared? may a program write it? does this
 controller have it?) and, later, for the interpreter's initial state. Types are KRL type names;
-`dims` gives array sizes per profile. Names come from the KSS 8 system files in the KRL
-reference (sections 3.4, 5, 8, 9); KR C1 availability is assumed where no source says otherwise
-(see the README's model assumptions): the core motion, I/O, timer and interrupt variables exist
-on every profile, and what the reference lists as added later is marked with the profile it needs.
+`dims` gives array sizes per profile. Names come from KUKA's KSS 8 system files ($OPERATE.DAT,
+$CONFIG.DAT; docs/sources.md). Which profile has which variable and routine, and the sizes of
+the I/O, timer and flag arrays, are controller facts (krlgen.model.controllers).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-PROFILES = ("krc1", "krc2", "krc4")
+from krlgen.model.controllers import KSS8_FUNCTIONS, PROFILES, first_profile
 
 
 @dataclass(frozen=True)
 class SystemVar:
-    """A system variable: its type, whether programs may write it, from which profile it exists."""
+    """A system variable: its type, whether programs may write it, its sizes per profile."""
 
     name: str
     type: str
     read_only: bool = False
-    since: str = "krc1"
     dims: dict[str, tuple[int, ...]] = field(default_factory=dict)
 
     def exists_on(self, profile: str) -> bool:
-        return PROFILES.index(profile) >= PROFILES.index(self.since)
+        return PROFILES[profile].has_system_variable(self.name)
+
+    @property
+    def since(self) -> str:
+        """The oldest profile that has this variable."""
+        return first_profile(lambda p: p.has_system_variable(self.name)).name
 
 
-def _io(n1: int, n2: int, n4: int) -> dict[str, tuple[int, ...]]:
-    return {"krc1": (n1,), "krc2": (n2,), "krc4": (n4,)}
+def _controller_array(name: str, type_: str, read_only: bool = False) -> SystemVar:
+    """A system array whose length per profile is a controller fact ($IN, $TIMER, $FLAG ...)."""
+    dims = {p.name: (p.array_size(name),) for p in PROFILES.values()}
+    return SystemVar(name, type_, read_only=read_only, dims=dims)
+
+
+def _axes(size: int) -> dict[str, tuple[int, ...]]:
+    """One size on every profile: axis arrays (6 robot or external axes, 12 soft limits)."""
+    return {name: (size,) for name in PROFILES}
 
 
 _VARS = [
-    # I/O (krl-reference 9); counts per profile are model assumptions for the KR C1.
-    SystemVar("$IN", "BOOL", read_only=True, dims=_io(1026, 4096, 8192)),
-    SystemVar("$OUT", "BOOL", dims=_io(1024, 4096, 8192)),
-    SystemVar("$ANIN", "REAL", read_only=True, dims=_io(32, 32, 32)),
-    SystemVar("$ANOUT", "REAL", dims=_io(32, 32, 32)),
-    SystemVar("$OUT_C", "BOOL", since="krc4", dims=_io(0, 0, 8192)),
-    # Timers and flags (krl-reference 8).
-    SystemVar("$TIMER", "INT", dims=_io(16, 32, 64)),
-    SystemVar("$TIMER_STOP", "BOOL", dims=_io(16, 32, 64)),
-    SystemVar("$TIMER_FLAG", "BOOL", read_only=True, dims=_io(16, 32, 64)),
-    SystemVar("$FLAG", "BOOL", dims=_io(999, 999, 1024)),
-    SystemVar("$CYCFLAG", "BOOL", dims=_io(32, 32, 256)),
-    # Motion parameters (krl-reference 5.2).
+    # I/O; the sizes of these arrays are the controller's.
+    _controller_array("$IN", "BOOL", read_only=True),
+    _controller_array("$OUT", "BOOL"),
+    _controller_array("$ANIN", "REAL", read_only=True),
+    _controller_array("$ANOUT", "REAL"),
+    _controller_array("$OUT_C", "BOOL"),
+    # Timers ($TIMER in ms, $TIMER_FLAG TRUE while it is >= 0) and flags.
+    _controller_array("$TIMER", "INT"),
+    _controller_array("$TIMER_STOP", "BOOL"),
+    _controller_array("$TIMER_FLAG", "BOOL", read_only=True),
+    _controller_array("$FLAG", "BOOL"),
+    _controller_array("$CYCFLAG", "BOOL"),
+    # Motion parameters ($VEL.CP in m/s, $VEL.ORI1/2 in deg/s); BAS(#INITMOV) sets them.
     SystemVar("$VEL", "CP"),
     SystemVar("$ACC", "CP"),
     SystemVar("$APO", "CONT"),
-    SystemVar("$VEL_AXIS", "REAL", dims=_io(6, 6, 6)),
-    SystemVar("$ACC_AXIS", "REAL", dims=_io(6, 6, 6)),
-    SystemVar("$VEL_EXTAX", "REAL", dims=_io(6, 6, 6)),
-    SystemVar("$ACC_EXTAX", "REAL", dims=_io(6, 6, 6)),
+    SystemVar("$VEL_AXIS", "REAL", dims=_axes(6)),
+    SystemVar("$ACC_AXIS", "REAL", dims=_axes(6)),
+    SystemVar("$VEL_EXTAX", "REAL", dims=_axes(6)),
+    SystemVar("$ACC_EXTAX", "REAL", dims=_axes(6)),
     SystemVar("$ORI_TYPE", "ORI_TYPE"),
     SystemVar("$CIRC_TYPE", "CIRC_TYPE"),
     SystemVar("$OV_PRO", "INT"),
     SystemVar("$ADVANCE", "INT"),
     SystemVar("$ACT_ADVANCE", "INT", read_only=True),
-    # Frames (krl-reference 5.3).
+    # Frames: $BASE in $WORLD, $TOOL in the flange.
     SystemVar("$WORLD", "FRAME", read_only=True),
     SystemVar("$ROBROOT", "FRAME", read_only=True),
     SystemVar("$NULLFRAME", "FRAME", read_only=True),
@@ -68,7 +78,7 @@ _VARS = [
     SystemVar("$IPO_MODE", "IPO_MODE"),
     SystemVar("$ACT_BASE", "INT"),
     SystemVar("$ACT_TOOL", "INT"),
-    # Main-run copies (krl-reference 5.3): the controller writes them.
+    # Main-run copies (`_C`: the values of the motion being executed): the controller writes them.
     *(
         SystemVar(f"${name}_C", type_, read_only=True)
         for name, type_ in (
@@ -82,7 +92,7 @@ _VARS = [
             ("IPO_MODE", "IPO_MODE"),
         )
     ),
-    # Positions (krl-reference 5.4): written by the controller only.
+    # Positions ($POS_ACT now, $POS_INT at the interrupt, ...): written by the controller only.
     *(
         SystemVar(f"$POS_{s}", "E6POS", read_only=True)
         for s in ("ACT", "INT", "RET", "BACK", "FOR")
@@ -91,26 +101,26 @@ _VARS = [
         SystemVar(f"$AXIS_{s}", "E6AXIS", read_only=True)
         for s in ("ACT", "INT", "RET", "BACK", "FOR")
     ),
-    SystemVar("$POS_ACT_MES", "E6POS", read_only=True, since="krc4"),
-    SystemVar("$AXIS_ACT_MEAS", "E6AXIS", read_only=True, since="krc4"),
+    SystemVar("$POS_ACT_MES", "E6POS", read_only=True),
+    SystemVar("$AXIS_ACT_MEAS", "E6AXIS", read_only=True),
     SystemVar("$VEL_ACT", "REAL", read_only=True),
     SystemVar("$NEARPATHTOL", "REAL"),
-    SystemVar("$SOFTN_END", "REAL", dims=_io(12, 12, 12)),
-    SystemVar("$SOFTP_END", "REAL", dims=_io(12, 12, 12)),
-    SystemVar("$DISTANCE", "REAL", read_only=True, since="krc4"),
+    SystemVar("$SOFTN_END", "REAL", dims=_axes(12)),
+    SystemVar("$SOFTP_END", "REAL", dims=_axes(12)),
+    SystemVar("$DISTANCE", "REAL", read_only=True),
     # Program and system state.
     SystemVar("$STOPMESS", "BOOL", read_only=True),
     SystemVar("$POWER_FAIL", "BOOL", read_only=True),
     SystemVar("$MODE_OP", "MODE_OP", read_only=True),
     SystemVar("$PRO_IP", "PRO_IP", read_only=True),
     SystemVar("$DATE", "DATE", read_only=True),
-    SystemVar("$ERR", "ERROR_T", read_only=True, since="krc4"),
-    SystemVar("$BWDSTART", "BOOL", since="krc2"),
+    SystemVar("$ERR", "ERROR_T", read_only=True),
+    SystemVar("$BWDSTART", "BOOL"),
 ]
 
 SYSTEM_VARS: dict[str, SystemVar] = {v.name: v for v in _VARS}
 
-# Structure and enum types every profile has built in or declares in $OPERATE (krl-reference 3.4).
+# Structure and enum types every profile has built in or declares in $OPERATE, as KSS 8 does.
 SYSTEM_TYPES = frozenset(
     [
         "INT",
@@ -143,45 +153,17 @@ SYSTEM_TYPES = frozenset(
     ]
 )
 
-# Routines the standard environment provides (BAS and its interrupt handler from R1/System, the
-# math functions of every profile, string and message functions from KSS 8 on).
-SYSTEM_ROUTINES: dict[str, str] = {
-    **{name: "krc1" for name in ("BAS", "IR_STOPM", "P00")},
-    **{name: "krc1" for name in ("ABS", "SQRT", "SIN", "COS", "TAN", "ACOS", "ATAN2")},
-    **{name: "krc1" for name in ("COPEN", "CREAD", "CWRITE", "CCLOSE", "SREAD", "SWRITE")},
-    **{
-        name: "krc4"
-        for name in (
-            "STRLEN",
-            "STRADD",
-            "STRCOMP",
-            "STRCOPY",
-            "STRFIND",
-            "STRCLEAR",
-            "STRDECLLEN",
-            "STRTOINT",
-            "STRTOREAL",
-            "STRTOBOOL",
-            "VARSTATE",
-            "VARTYPE",
-            "INV_POS",
-            "FORWARD",
-            "INVERSE",
-            "TIMER_LIMIT",
-            "FRAND",
-            "SET_KRLMSG",
-            "CLEAR_KRLMSG",
-            "EXISTS_KRLMSG",
-            "MSGNOTIFY",
-            "MSGQUIT",
-            "MSGDIALOG",
-            "MSGSTATE",
-            "MSGLOOP",
-            "SET_KRLDLG",
-            "EXISTS_KRLDLG",
-        )
-    },
-}
+# Routines the standard environment provides: BAS and its interrupt handler from R1/System, the
+# math and channel functions of every profile, and the KSS 8 functions (which profile has a
+# routine is a controller fact).
+SYSTEM_ROUTINES = frozenset(
+    [
+        *("BAS", "IR_STOPM", "P00"),
+        *("ABS", "SQRT", "SIN", "COS", "TAN", "ACOS", "ATAN2"),
+        *("COPEN", "CREAD", "CWRITE", "CCLOSE", "SREAD", "SWRITE"),
+        *KSS8_FUNCTIONS,
+    ]
+)
 
 # Globals of R1/System/$CONFIG.DAT in a standard installation, known even when the checked tree
 # does not contain that file.
