@@ -9,7 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT
+from support import ROOT
 
 LINT_IMPORTS = str(Path(sys.executable).parent / "lint-imports")
 
@@ -78,8 +78,10 @@ def test_every_error_krlgen_raises_on_purpose_has_one_root():
     assert roots == set(UNWINDING_SIGNALS), roots
 
 
-# Control flow of the interpreter, not errors: they never leave it.
+# Control flow, not errors: the interpreter's signals never leave it, and CommandFailed is how
+# a command ends (a click exception carrying the exit code; the message is a KrlgenError's text).
 UNWINDING_SIGNALS = [
+    "krlgen.cli.errors.CommandFailed",
     "verifier.controller.interpreter.LoopExit",
     "verifier.controller.interpreter.GotoSignal",
     "verifier.controller.interpreter.ReturnSignal",

@@ -9,8 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from conftest import ROOT, SAMPLES
 from krlgen.generate.output import MANIFEST, read_manifest, sha256, write_tree
+from support import ROOT, SAMPLES
 
 CELL = SAMPLES / "cell.yaml"
 SRC = Path("R1/Program/PICK_DLO.src")
@@ -115,7 +115,7 @@ def test_output_that_is_a_file_is_refused(tmp_path, run_cli):
     target.write_text("not a folder")
     result = run_cli("build", CELL, "-o", target)
     assert result.exit_code == 2
-    assert "is a file, not a folder" in result.stderr
+    assert f"Invalid value for '-o' / '--output': Directory '{target}' is a file." in result.stderr
 
 
 def test_no_staging_folder_is_left_behind(tmp_path):

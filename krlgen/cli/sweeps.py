@@ -4,12 +4,11 @@ fault once (--faults all) and the KRL line coverage over their runs (--coverage)
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
 import click
 
-from krlgen.cli.errors import EXIT_REFUSED, bad_input, fail
+from krlgen.cli.errors import bad_input, fail, finish
 from krlgen.model.diagnostics import InputError
 
 
@@ -36,7 +35,7 @@ def fault_names(values: tuple[str, ...]) -> tuple[str, ...] | None:
 
 def verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage):
     """--faults all: each fault alone, once with `seed`, judged; exit 1 when one was not
-    handled (a silent failure, a runtime error of the program, a result skill.md does not
+    handled (a silent failure, a runtime error of the program, a result the fault does not
     allow, a crashed trial)."""
     import json
 
@@ -63,7 +62,7 @@ def verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage):
         click.echo(fault_table(trials))
         for line in lines or []:
             click.echo(line)
-    sys.exit(0 if all(t.handled for t in trials) else EXIT_REFUSED)
+    finish(passed=all(t.handled for t in trials))
 
 
 def coverage_lines(folder: Path, runs: list, report_dir: str | None, as_json: bool):
@@ -96,8 +95,9 @@ def verify_sweep(
     """--trials/--vary: the sweep's table (or JSON) and report; exit 1 when a trial crashed or
     failed silently, else 0."""
     import json
+    import tempfile
 
-    from verifier.experiments.sweep import conditions_of, parse_vary, sweep, table
+    from verifier.experiments.sweep import conditions_of, parse_vary, programs_for, sweep, table
     from verifier.trial.verify import locate
 
     try:
@@ -105,87 +105,84 @@ def verify_sweep(
         conditions = conditions_of(cell, parse_vary(vary))
     except InputError as exc:
         bad_input(exc, "krlgen verify: nothing verified")
-    import tempfile
-
-    from verifier.experiments.sweep import programs_for
-
-    workdir = Path(tempfile.mkdtemp(prefix="krlgen-sweep-"))
-    notes += programs_for(conditions, cell, workdir)
-    faults = tuple(cell.faults.active) if faults is None else faults
-    if faults:
-        notes.append(f"every trial has the faults {', '.join(faults)} injected")
-    for note in notes:
-        click.echo(f"note: {note}", err=True)
     if only_trial is not None and only_trial >= trials > 1:
         fail(f"krlgen verify: --trial {only_trial} is not one of the {trials} trials")
-    jobs = jobs or os.cpu_count() or 1
-    sweep(
-        conditions,
-        folder,
-        trials,
-        seed,
-        jobs,
-        progress=not as_json,
-        only_trial=only_trial,
-        coverage=coverage,
-        faults=faults,
-    )
-    summaries = [c.summary() for c in conditions]
-    every = [r for c in conditions for r in c.results]
-    lines = None
-    if coverage:
-        from verifier.trial.coverage import same_program
+    # The programs rebuilt for varied keys live only as long as the sweep: the folder goes on
+    # every way out (a result, bad input, Ctrl-C, a crash).
+    with tempfile.TemporaryDirectory(prefix="krlgen-sweep-") as temporary:
+        workdir = Path(temporary)
+        notes += programs_for(conditions, cell, workdir)
+        faults = tuple(cell.faults.active) if faults is None else faults
+        if faults:
+            notes.append(f"every trial has the faults {', '.join(faults)} injected")
+        for note in notes:
+            click.echo(f"note: {note}", err=True)
+        jobs = jobs or os.cpu_count() or 1
+        sweep(
+            conditions,
+            folder,
+            trials,
+            seed,
+            jobs,
+            progress=not as_json,
+            only_trial=only_trial,
+            coverage=coverage,
+            faults=faults,
+        )
+        summaries = [c.summary() for c in conditions]
+        every = [r for c in conditions for r in c.results]
+        lines = None
+        if coverage:
+            from verifier.trial.coverage import same_program
 
-        # A condition that ran a rebuilt program with other .src text is not the tree's coverage.
-        own = [c.folder is None or same_program(c.folder, folder) for c in conditions]
-        for c in (c for c, ok in zip(conditions, own) if not ok):
-            vary_text = ", ".join(f"{k}={v}" for k, v in c.vary.items())
-            click.echo(f"note: {vary_text} ran a rebuilt .src: not in the coverage", err=True)
-        counted = [r for r in every if own[r.condition]]
-        lines = coverage_lines(folder, counted, report_dir, as_json)
-    if report_dir:
-        from dataclasses import asdict
+            # A condition that ran a rebuilt program with other .src text is not the tree's coverage.
+            own = [c.folder is None or same_program(c.folder, folder) for c in conditions]
+            for c in (c for c, ok in zip(conditions, own) if not ok):
+                vary_text = ", ".join(f"{k}={v}" for k, v in c.vary.items())
+                click.echo(f"note: {vary_text} ran a rebuilt .src: not in the coverage", err=True)
+            counted = [r for r in every if own[r.condition]]
+            lines = coverage_lines(folder, counted, report_dir, as_json)
+        if report_dir:
+            from dataclasses import asdict
 
-        out = Path(report_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        # One row of results per trial; the lines run are in the coverage (DIR/coverage/).
-        rows = [
-            {
-                "vary": conditions[r.condition].vary,
-                **{k: v for k, v in asdict(r).items() if k != "lines_run"},
-            }
-            for r in every
-        ]
-        (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n")
-        from verifier.trial.report import write_sweep_pictures
+            out = Path(report_dir)
+            out.mkdir(parents=True, exist_ok=True)
+            # One row of results per trial; the lines run are in the coverage (DIR/coverage/).
+            rows = [
+                {
+                    "vary": conditions[r.condition].vary,
+                    **{k: v for k, v in asdict(r).items() if k != "lines_run"},
+                }
+                for r in every
+            ]
+            (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n")
+            from verifier.trial.report import write_sweep_pictures
 
-        write_sweep_pictures(out, conditions)
-        with open(out / "trials.csv", "w", encoding="utf-8") as f:
-            f.write(
-                "condition,vary,trial,seed,outcome,program_result,agrees,silent_failure,"
-                "cycle_time_s,error_eta_mm,error_xi_mm,crash\n"
-            )
-            for r in every:
-                e = r.grasp_error_mm or {}
-                vary_text = ";".join(f"{k}={v}" for k, v in conditions[r.condition].vary.items())
+            write_sweep_pictures(out, conditions)
+            with open(out / "trials.csv", "w", encoding="utf-8") as f:
                 f.write(
-                    f"{r.condition},{vary_text},{r.trial},{r.seed},{r.outcome or ''},"
-                    f"{'' if r.program_result is None else r.program_result},{r.agrees},"
-                    f"{r.silent_failure},{r.cycle_time_s or ''},{e.get('eta', '')},"
-                    f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')}\n"
+                    "condition,vary,trial,seed,outcome,program_result,agrees,silent_failure,"
+                    "cycle_time_s,error_eta_mm,error_xi_mm,crash\n"
                 )
-    if as_json:
-        shown = trials if only_trial is None else 1
-        document = {"seed": seed, "trials": shown, "conditions": summaries}
-        if lines is not None:
-            document["coverage"] = lines
-        click.echo(json.dumps(document, indent=1))
-    else:
-        click.echo(table(conditions, trials if only_trial is None else 1))
-        for line in lines or []:
-            click.echo(line)
-    import shutil
-
-    shutil.rmtree(workdir, ignore_errors=True)
-    bad = any(r.outcome is None or r.silent_failure for r in every)
-    sys.exit(EXIT_REFUSED if bad else 0)
+                for r in every:
+                    e = r.grasp_error_mm or {}
+                    vary_text = ";".join(
+                        f"{k}={v}" for k, v in conditions[r.condition].vary.items()
+                    )
+                    f.write(
+                        f"{r.condition},{vary_text},{r.trial},{r.seed},{r.outcome or ''},"
+                        f"{'' if r.program_result is None else r.program_result},{r.agrees},"
+                        f"{r.silent_failure},{r.cycle_time_s or ''},{e.get('eta', '')},"
+                        f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')}\n"
+                    )
+        if as_json:
+            shown = trials if only_trial is None else 1
+            document = {"seed": seed, "trials": shown, "conditions": summaries}
+            if lines is not None:
+                document["coverage"] = lines
+            click.echo(json.dumps(document, indent=1))
+        else:
+            click.echo(table(conditions, trials if only_trial is None else 1))
+            for line in lines or []:
+                click.echo(line)
+        finish(passed=not any(r.outcome is None or r.silent_failure for r in every))

@@ -1,0 +1,47 @@
+"""The options more than one command has, defined once: the same name, type and range
+everywhere; the help says what the option means for that command."""
+
+from __future__ import annotations
+
+import click
+
+from krlgen.model.controllers import PROFILES
+
+as_json = click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
+
+# The processes of a sweep or a tune.
+jobs = click.option(
+    "--jobs",
+    type=click.IntRange(1, 256),
+    default=None,
+    metavar="J",
+    help="Processes for the trials (default: all cores).",
+)
+
+profile = click.option(
+    "--profile",
+    type=click.Choice(list(PROFILES)),
+    default="krc1",
+    show_default=True,
+    help="The controller generation whose KRL is allowed.",
+)
+
+
+def cell(help: str):
+    """--cell CELL.yaml: a cell file (one that cannot be read is a finding of its loader, with
+    file:line:col like every other finding of a cell file)."""
+    return click.option("--cell", "cell_file", type=click.Path(), metavar="CELL.yaml", help=help)
+
+
+def seed(help: str):
+    """--seed S: the seed every random draw derives from (0 and up)."""
+    return click.option(
+        "--seed", type=click.IntRange(0, None), default=0, show_default=True, help=help
+    )
+
+
+def trials(help: str):
+    """--trials N: randomised trials (per condition, per velocity)."""
+    return click.option(
+        "--trials", type=click.IntRange(1, 100_000), default=None, metavar="N", help=help
+    )

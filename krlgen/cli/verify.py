@@ -1,0 +1,168 @@
+"""`krlgen verify [KRC/]`: what `krlgen build` wrote, run against the simulated cell and judged:
+one trial here; sweeps, every fault and coverage in krlgen.cli.sweeps."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import click
+
+from krlgen.cli import options
+from krlgen.cli.errors import bad_input, fail, finish, unreachable_start
+from krlgen.cli.sweeps import coverage_lines, fault_names, verify_every_fault, verify_sweep
+from krlgen.model.diagnostics import InputError
+from verifier.controller.values import KrlRuntimeError
+
+
+@click.command("verify")
+@click.argument("krc", default="KRC", required=False, metavar="[KRC/]")
+@options.cell("The cell to verify against (default: the one the manifest names).")
+@options.seed("Draws the cable's place and shape and the barriers' jitter.")
+@options.as_json
+@click.option(
+    "--report",
+    "report_dir",
+    metavar="DIR",
+    help="Write verdict.json, events.csv, timeline.png and views of the cell (view_*.png).",
+)
+@click.option(
+    "--gui",
+    is_flag=True,
+    help="Show the cell in PyBullet's window (needs a display), in real time.",
+)
+@options.trials("Run N randomised trials per condition and count S, f and U.")
+@click.option(
+    "--vary",
+    multiple=True,
+    metavar="KEY=V1,V2,...",
+    help="A cell-file key and its values, one condition each; several make a grid.",
+)
+@options.jobs
+@click.option(
+    "--trial",
+    "only_trial",
+    type=click.IntRange(0, None),
+    default=None,
+    metavar="K",
+    help="Replay trial K of the sweep with this --seed and --vary, alone.",
+)
+@click.option(
+    "--coverage",
+    is_flag=True,
+    help="Report which lines of the .src files ran, over all trials (annotated listings in "
+    "--report DIR/coverage/).",
+)
+@click.option(
+    "--fault",
+    "fault_names",
+    multiple=True,
+    callback=lambda ctx, param, values: fault_names(values),
+    metavar="NAME",
+    help="Inject the fault NAME into the physical cell (b1_dead, valve_stuck, ...; repeatable; "
+    "`none` for none). Default: the cell file's faults.active.",
+)
+@click.option(
+    "--faults",
+    "every_fault",
+    type=click.Choice(["all"]),
+    default=None,
+    help="Run each fault alone, once with --seed, and judge whether the program handled it.",
+)
+def command(
+    krc: str,
+    cell_file: str | None,
+    seed: int,
+    as_json: bool,
+    report_dir: str | None,
+    gui: bool,
+    trials: int | None,
+    vary: tuple[str, ...],
+    jobs: int | None,
+    only_trial: int | None,
+    coverage: bool,
+    fault_names: tuple[str, ...] | None,
+    every_fault: str | None,
+) -> None:
+    """Run what `krlgen build` wrote against the simulated cell and judge the pick (one trial, or
+    a Monte Carlo sweep with --trials, or every fault once with --faults all)."""
+    import json
+
+    from krlgen.generate.output import read_manifest
+    from verifier.controller.kinematics import KinematicsError
+    from verifier.trial.verify import human, locate, trial, write_report
+
+    if every_fault:
+        if fault_names is not None or trials is not None or vary or only_trial is not None or gui:
+            fail(
+                "krlgen verify: --faults all runs each fault alone, once: not with --fault, "
+                "--trials, --vary, --trial or --gui"
+            )
+        verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage)
+    if trials is not None or vary or only_trial is not None:
+        verify_sweep(
+            krc,
+            cell_file,
+            seed,
+            as_json,
+            report_dir,
+            trials or 1,
+            vary,
+            jobs,
+            only_trial,
+            coverage=coverage,
+            faults=fault_names,
+        )
+    try:
+        cell, folder, notes = locate(Path(krc), cell_file)
+        from verifier.experiments.fault_runs import judge
+        from verifier.trial.faults import faults_for
+
+        injected = faults_for(cell, fault_names)
+        recorder = None
+        if report_dir:
+            from verifier.trial.report import TrialRecorder
+
+            recorder = TrialRecorder(cell)
+        if gui and not os.environ.get("DISPLAY"):
+            fail("krlgen verify: --gui needs a display ($DISPLAY is not set)")
+        verdict = trial(
+            cell, folder, seed, gui=gui, recorder=recorder, coverage=coverage, faults=injected
+        )
+    except InputError as exc:
+        bad_input(exc, "krlgen verify: nothing verified")
+    except KrlRuntimeError as exc:  # the program cannot start: no such routine, a bad data list
+        where = exc.where if exc.file else folder / f"{cell.skill.name}.src"
+        click.echo(f"{where}: error: {exc.text}", err=True)
+        fail("krlgen verify: nothing verified")
+    except KinematicsError as exc:
+        named = cell_file or read_manifest(Path(krc))["cell_file"]
+        unreachable_start(named, exc, "krlgen verify: nothing verified")
+    for note in notes:
+        click.echo(f"note: {note}", err=True)
+    if report_dir:
+        write_report(Path(report_dir), verdict, recorder)
+    lines = coverage_lines(folder, [verdict], report_dir, as_json) if coverage else None
+    # With faults injected, passing means ending with a result the faults demand, not picking.
+    passed = verdict.outcome == "S" and verdict.agrees
+    if injected:
+        passed, why = judge(injected, verdict, cell)
+    if as_json:
+        out = verdict.as_json()
+        if injected:
+            out["faults"] = {"names": [f.name for f in injected], "handled": passed, "why": why}
+        if lines is not None:
+            out["coverage"] = lines
+        click.echo(json.dumps(out, indent=1))
+    else:
+        click.echo(human(verdict))
+        if injected:
+            click.echo("faults: " + "; ".join(f"{f.name} ({f.what})" for f in injected))
+            click.echo(f"handled: {'yes' if passed else 'NO'}, {why}")
+        for line in lines or []:
+            click.echo(line)
+        if verdict.error is not None:  # where the program stopped, as `krlgen run` says it
+            error = verdict.error
+            where = f"{error['file']}:{error['line']}: " if error["file"] else ""
+            click.echo(f"{where}error: {error['message']}", err=True)
+    finish(passed)
