@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from hypothesis import HealthCheck, given, settings
+import shutil
+
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from conftest import SAMPLES
 from fuzzing import examples
+from support import SAMPLES
+from support.cli import exit_code_of
 
 SAMPLE = (SAMPLES / "cell.yaml").read_text(encoding="utf-8")
 TOKENS = [
@@ -63,8 +66,17 @@ def test_mutated_cell_builds_or_fails_cleanly(tmp_path, run_cli, text):
     cell = tmp_path / "cell.yaml"
     cell.write_text(text, encoding="utf-8", errors="surrogatepass")
     out = tmp_path / "KRC"
-    result = run_cli("build", cell, "-o", out, "--force")
-    assert result.exit_code in (0, 2), result.stderr
-    if result.exit_code == 2:
-        assert f"{cell}:" in result.stderr and ": error: " in result.stderr
-        assert "Traceback" not in result.stderr
+    shutil.rmtree(out, ignore_errors=True)  # tmp_path is the same for every example
+    result = run_cli("build", cell, "-o", out, "--force", catch_exceptions=True)
+    code = exit_code_of(result)  # an exception fails here, with its traceback
+    event(f"exit {code}")
+    lines = result.stderr.splitlines()
+    if code == 0:  # the files are written and the stderr is empty
+        assert lines == [], result.stderr
+        assert f"wrote {out / 'R1' / 'Program' / 'PICK_DLO.src'}" in result.stdout
+        assert (out / "R1" / "Program" / "PICK_DLO.dat").is_file()
+    else:  # bad input: findings naming the cell file, then the summary; nothing written
+        assert code == 2, (code, result.output)
+        assert lines[-1] == f"krlgen build: {cell}: nothing written", result.stderr
+        assert any(line.startswith(f"{cell}:") and ": error: " in line for line in lines[:-1])
+        assert not (out / "R1").exists()

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from conftest import SAMPLE_CELLS, line_of, mutate
 from krlgen.model.cell import load_cell
 from krlgen.model.diagnostics import InputError
+from support import SAMPLE_CELLS, line_of, mutate
+from support.cli import exit_code_of
 
 START = "start: {x: 80 mm, y: 70 mm, z: 800 mm, a: 0 deg, b: 90 deg, c: 0 deg}"
 
@@ -457,12 +458,11 @@ def test_bad_cell_is_refused_with_file_line_and_key(case, sample_text, tmp_path,
     cell_file = tmp_path / "cell.yaml"
     cell_file.write_text(text, encoding="utf-8")
     out = tmp_path / "KRC"
-    result = run_cli("build", cell_file, "-o", out)
-    assert result.exit_code == 2
+    result = run_cli("build", cell_file, "-o", out, catch_exceptions=True)
+    assert exit_code_of(result) == 2, result.output  # an exit 2, not an exception
     line = line_of(text, on_line)
     assert f"{cell_file}:{line}:" in result.stderr
     assert f": error: {key}: {fragment}" in result.stderr
-    assert "Traceback" not in result.stderr
     assert not out.exists(), "nothing may be written for a bad cell"
 
 

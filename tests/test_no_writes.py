@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import hashlib
+import json
 
-from conftest import SAMPLES
+from support import SAMPLES
 
 
 def snapshot(folder):
@@ -22,9 +23,16 @@ def test_check_run_and_verify_leave_the_tree_and_the_cell_file_alone(tmp_path, r
     assert run_cli("build", cell, "-o", tree).exit_code == 0
     before, cell_before = snapshot(tree), cell.read_bytes()
     program = tree / "R1" / "Program" / "PICK_DLO.src"
-    run_cli("check", tree)
-    run_cli("run", program, "--cell", cell, "--json")
-    run_cli("verify", tree, "--seed", "1", "--json")
-    run_cli("verify", tree, "--trials", "2", "--jobs", "1", "--json")
+    # Each must run to its end (exit 0: no finding, the run ends ok, the cable is picked), or
+    # the snapshot below would only show that a command that stopped early wrote nothing.
+    checked = run_cli("check", tree)
+    assert checked.exit_code == 0, checked.output
+    ran = run_cli("run", program, "--cell", cell, "--json")
+    assert ran.exit_code == 0 and json.loads(ran.stdout)["status"] == "ok", ran.output
+    verified = run_cli("verify", tree, "--seed", "1", "--json")
+    assert verified.exit_code == 0, verified.output
+    assert json.loads(verified.stdout)["outcome"] == "S"
+    swept = run_cli("verify", tree, "--trials", "2", "--jobs", "1", "--json")
+    assert swept.exit_code == 0 and json.loads(swept.stdout)["trials"] == 2, swept.output
     assert snapshot(tree) == before
     assert cell.read_bytes() == cell_before

@@ -19,8 +19,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, SAMPLES
 from krlgen.generate.output import MANIFEST, interrupted_commit
+from support import ROOT, SAMPLES
+from support.cli import run_krlgen
 from verifier.krl.program_tree import krl_files
 
 OLD_CELL = SAMPLES / "cell.yaml"
@@ -184,13 +185,15 @@ def test_the_next_build_of_the_same_cell_finishes_an_interrupted_commit(trees, t
     assert not interrupted_commit(tree)
 
 
-def test_verify_refuses_a_tree_whose_build_was_interrupted(trees, tmp_path, run_cli):
+def test_verify_refuses_a_tree_whose_build_was_interrupted(trees, tmp_path):
     old, _, _ = trees
     tree = tmp_path / "KRC"
     shutil.copytree(old, tree)
     assert build_killed_at("before_manifest", "SIGKILL", tree).returncode == -9
-    result = run_cli("verify", tree)
-    assert result.exit_code == 2
-    assert f"{tree / '.krlgen' / 'commit'}:1:1: error: " in result.stderr
-    assert "was killed while moving its files into place" in result.stderr
-    assert "Traceback" not in result.stderr
+    proc = run_krlgen("verify", tree)  # the console script: a crash would show its traceback
+    assert proc.returncode == 2, proc.stderr
+    lines = proc.stderr.splitlines()
+    assert lines[0].startswith(f"{tree / '.krlgen' / 'commit'}:1:1: error: "), proc.stderr
+    assert "was killed while moving its files into place" in lines[0]
+    assert lines[-1] == "krlgen verify: nothing verified", proc.stderr
+    assert proc.stdout == ""

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from conftest import SAMPLE_CELLS, SAMPLES, mutate
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import load_cell
 from krlgen.model.diagnostics import InputError
 from krlgen.model.literals import check_krl_text, krl, krl_text
+from support import SAMPLE_CELLS, SAMPLES, mutate
 
 GOLDEN = Path(__file__).parent / "golden"
 CELL = SAMPLES / "cell.yaml"

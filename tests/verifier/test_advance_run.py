@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from run_support import data, run_text
+
+from support.krl_runs import data, run_text
 
 FLANGE_DOWN = (0.0, -90.0, 90.0, 0.0, 90.0, 0.0)  # flange X 930, Y 0, Z 1162, A 180, B 0, C 180
 DAT = (

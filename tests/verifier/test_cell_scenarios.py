@@ -10,9 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import SAMPLES
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import Cell, load_cell
+from support import SAMPLES
 from verifier.cell.physical_cell import CellSim, GraspState
 from verifier.controller.kinematics import tcp_pose
 from verifier.controller.krc import Controller, RunResult

@@ -8,14 +8,14 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 import pytest
 
-from conftest import SAMPLES
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import load_cell
 from krlgen.model.frames import Frame
+from support import SAMPLES
 from verifier.cell.arm import Arm
+from verifier.cell.bullet import pb
 from verifier.cell.physical_cell import CellSim
 from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
 from verifier.controller.krc import Controller
@@ -270,4 +270,24 @@ def test_the_gui_falls_back_to_direct_without_a_display(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     with CellSim(CELL, seed=SEED, gui=True) as s:
         assert s.gui is False
-        assert pb.getConnectionInfo(s.client)["connectionMethod"] == pb.DIRECT
+        assert s.client.getConnectionInfo()["connectionMethod"] == pb.DIRECT
+
+
+def test_verify_keeps_pybullets_build_banner_out_of_its_output(tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    krlgen = str(Path(sys.executable).parent / "krlgen")
+    krc = tmp_path / "KRC"
+    subprocess.run([krlgen, "build", SAMPLES / "cell.yaml", "-o", krc], check=True, timeout=60)
+    result = subprocess.run(
+        [krlgen, "verify", krc, "--seed", "1"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "pybullet build time" not in result.stderr + result.stdout
+    assert result.stderr == ""

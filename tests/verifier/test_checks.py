@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import pytest
-from tests_support import check_files, check_program
 
-from conftest import SAMPLE_CELLS
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import load_cell
+from support import SAMPLE_CELLS
+from support.krl_checks import check_files, check_program
 
 
 def findings_for(src: str, dat: str | None = None, profile: str = "krc1", name: str = "PROG"):
@@ -102,7 +102,7 @@ def test_goto_to_a_missing_label_is_an_error():
 
 @pytest.mark.parametrize(
     "number, words",
-    [(3, "interrupt 3 is the system's"), (45, "lies in 40..80"), (129, "outside 1..128")],
+    [(3, "interrupt 3 is reserved"), (45, "lies in 40..80"), (129, "outside 1..128")],
 )
 def test_interrupt_number_outside_the_user_ranges_is_an_error(number, words):
     src = f"DEF PROG()\n  INTERRUPT DECL {number} WHEN $IN[1] DO H()\nEND\nDEF H()\nEND\n"
@@ -252,7 +252,7 @@ def test_everything_krlgen_builds_passes_the_check_without_a_finding(path, tmp_p
 
 
 def test_check_of_a_tree_leaves_out_the_backups_of_a_forced_build(tmp_path, run_cli):
-    from conftest import SAMPLES
+    from support import SAMPLES
 
     out = tmp_path / "KRC"
     assert run_cli("build", SAMPLES / "cell.yaml", "-o", out).exit_code == 0

@@ -6,9 +6,9 @@ import json
 from types import SimpleNamespace
 
 import pytest
-from run_support import run_text
 
-from conftest import SAMPLES
+from support import SAMPLES
+from support.krl_runs import run_text
 from verifier.controller.krc import Controller
 from verifier.krl.program_tree import load_tree
 from verifier.trial.coverage import (

@@ -1,5 +1,5 @@
 """Fault injection: each fault of the physical cell, one seeded trial of the sample cell's program,
-ends in the result skill.md demands and the physical outcome that goes with it; `--faults all`
+ends in the result the fault demands and the physical outcome that goes with it; `--faults all`
 judges them all and fails on a silent failure."""
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import pytest
 from click.testing import CliRunner
 
 import verifier.experiments.fault_runs
-from conftest import SAMPLES, mutate
 from krlgen.cli import main
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import FAULT_NAMES, load_cell
+from support import SAMPLES, mutate
 from verifier.experiments.fault_runs import judge
 from verifier.trial.faults import Fault, faults_for
 from verifier.trial.verdict import Verdict
@@ -265,6 +265,7 @@ def every_fault(built):
     return verify(built, "--faults", "all", "--seed", SEED, "--coverage")
 
 
+@pytest.mark.slow
 def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(every_fault):
     result = every_fault
     assert result.exit_code == 0, result.output
@@ -278,6 +279,7 @@ def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(e
     assert f"{len(FAULT_NAMES)} of {len(FAULT_NAMES)} faults handled" in result.stdout
 
 
+@pytest.mark.slow
 def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every_fault):
     # Every executable line of PICK_DLO.src, each branch of the error handling included, runs
     # in one fault's trial or another (the faults that pick the cable run the happy path).
@@ -309,7 +311,7 @@ def test_faults_all_fails_on_a_silent_failure(tmp_path, monkeypatch, sample_text
 def test_one_fault_from_the_command_line_is_judged_by_its_handling(built):
     result = verify(built, "--fault", "B1-stuck-on", "--json")
     report = json.loads(result.stdout)
-    assert result.exit_code == 0  # U, but handled as skill.md demands
+    assert result.exit_code == 0  # U, but handled as the fault demands
     assert report["outcome"] == "U" and report["program_result"] == 5
     assert report["faults"]["names"] == ["b1_stuck_on"] and report["faults"]["handled"]
 

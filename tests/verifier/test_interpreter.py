@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from run_support import data, run_text
+
+from support.krl_runs import data, run_text
 
 DAT = "DEFDAT PROG\n  DECL INT N=0\n  DECL REAL R=0.0\n  DECL BOOL B=FALSE\n  DECL INT SEEN[5]\n  DECL INT K=0\nENDDAT\n"
 

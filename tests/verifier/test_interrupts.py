@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from run_support import data, run_text
+from support.krl_runs import data, run_text
 
 DAT = "DEFDAT PROG\n  DECL INT HITS=0\n  DECL INT ORDER=0\nENDDAT\n"
 HANDLERS = (

@@ -54,7 +54,7 @@ RANDOM_AXES = random_axes(np.random.default_rng(20240611), 4000)
 BY_STATUS = {s: [q for q in RANDOM_AXES if status_turn(KR15, q)[0] == s] for s in range(8)}
 
 
-# --- forward kinematics: the two readings of sim-facts 1.2 ---------------------------------------
+# --- forward kinematics: the KR 16-2's flange at HOME and pointing down -------------------------
 
 
 def test_flange_at_home_reads_x1088_z1320_b90():

@@ -1,4 +1,5 @@
-"""The KRL parser: every construct of krl-reference sections 1-4 and 13, and krlgen's own files.
+"""The KRL parser: every construct of the language (lexis, modules, data, statements), and
+krlgen's own files.
 
 Snippets are written for these tests. Syntax errors are in test_syntax_errors.py, bytes and
 line ends in test_source_bytes.py.

@@ -3,17 +3,24 @@ and the static checks of any tree that parsed end in findings, never in another 
 
 from __future__ import annotations
 
-from hypothesis import HealthCheck, given, settings
+import re
+
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from conftest import SAMPLES
 from fuzzing import examples
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import load_cell
+from support import SAMPLES
+from support.cli import exit_code_of
 from verifier.krl.checks import check_tree
 from verifier.krl.parser import KrlSyntaxError, decode_source, parse_text
 from verifier.krl.program_tree import KrlModule, ProgramTree
 
+# A finding of bad input (`krlgen check`, a program that cannot start): file, line, column.
+FINDING = r"^\S+:\d+:\d+: error: \S"
+# Where a running program stopped, as `krlgen run` says it (the place as far as it is known).
+RUNTIME_ERROR = r"^(\S+:\d+(:\d+)?: )?error: \S"
 FILES = render_skill(load_cell(SAMPLES / "cell.yaml"), "cell.yaml")
 SRC = FILES["R1/Program/PICK_DLO.src"]
 DAT = FILES["R1/Program/PICK_DLO.dat"]
@@ -122,8 +129,31 @@ def test_check_and_run_of_a_mutated_program_end_cleanly(tmp_path, run_cli, data)
     program = tmp_path / "PICK_DLO.src"
     program.write_bytes(data)
     (tmp_path / "PICK_DLO.dat").write_bytes(DAT)
-    checked = run_cli("check", tmp_path)
-    assert checked.exit_code in (0, 1), checked.stdout
-    ran = run_cli("run", program, "--arg", "0.2", "--arg", "0.1", "--until", "3")
-    assert ran.exit_code in (0, 1, 2), ran.stderr
-    assert "Traceback" not in ran.stderr
+    checked = run_cli("check", tmp_path, catch_exceptions=True)
+    code = exit_code_of(checked)  # an exception fails here, with its traceback
+    event(f"check: exit {code}")
+    errors = [line for line in checked.stdout.splitlines() if ": error: " in line]
+    summary = checked.stderr.splitlines()[-1]
+    if code == 0:  # no error; warnings may be
+        assert errors == [] and ", 0 errors, " in summary, checked.output
+    else:  # errors: one `file:line:col: error:` line each, counted in the summary
+        assert code == 1, (code, checked.output)
+        assert errors and all(re.match(FINDING, line) for line in errors), checked.stdout
+        assert f", {len(errors)} error" in summary, checked.stderr
+
+    ran = run_cli(
+        "run", program, "--arg", "0.2", "--arg", "0.1", "--until", "3", catch_exceptions=True
+    )
+    code = exit_code_of(ran)
+    event(f"run: exit {code}")
+    lines = ran.stderr.splitlines()
+    if code == 2:  # it cannot start: where and why, then the summary
+        assert lines[-1].startswith(f"krlgen run: {program}: "), ran.stderr
+        if lines[-1] == f"krlgen run: {program}: not run":
+            assert lines[:-1] and all(re.match(FINDING, line) for line in lines[:-1]), ran.stderr
+    else:  # it ran and ended ok (exit 0) or stopped with one error, at its line (exit 1)
+        assert code in (0, 1), (code, ran.output)
+        status = "ok" if code == 0 else "error"
+        assert ran.stdout.startswith(f"ran {program} for "), ran.stdout
+        assert ran.stdout.splitlines()[0].endswith(f" s of simulated time: {status}"), ran.stdout
+        assert len(lines) == code and all(re.match(RUNTIME_ERROR, line) for line in lines), lines

@@ -11,11 +11,11 @@ import math
 from pathlib import Path
 
 import pytest
-from run_support import data
 
-from conftest import SAMPLES
 from krlgen.generate.render import render_skill
 from krlgen.model.cell import load_cell
+from support import SAMPLES
+from support.krl_runs import data
 from verifier.cell.ideal_cell import IdealCell
 from verifier.controller.kinematics import solve, tcp_pose
 from verifier.controller.krc import Controller

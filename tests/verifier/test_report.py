@@ -9,9 +9,9 @@ import pytest
 from click.testing import CliRunner
 from matplotlib.image import imread
 
-from conftest import SAMPLES
 from krlgen.cli import main
 from krlgen.model.cell import load_cell
+from support import SAMPLES
 from verifier.cell.ideal_cell import IdealCell
 from verifier.controller.kinematics import start_axes
 from verifier.controller.krc import Controller

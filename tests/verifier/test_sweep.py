@@ -6,9 +6,9 @@ import json
 
 import pytest
 
-from conftest import SAMPLES
 from krlgen.model.cell import load_cell
 from krlgen.model.diagnostics import InputError
+from support import SAMPLES
 from verifier.experiments.sweep import (
     cell_with,
     conditions_of,

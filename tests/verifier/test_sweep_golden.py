@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, SAMPLES
+from support import ROOT, SAMPLES
 
 GOLDEN = ROOT / "tests" / "golden" / "sweep_cell_seed1.json"
 KRLGEN = str(Path(sys.executable).parent / "krlgen")

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import json
 
-from conftest import SAMPLES
+import pytest
+
+from support import SAMPLES
 from verifier.experiments.sweep import wilson
 from verifier.experiments.tune import trials_needed
 
@@ -16,6 +18,7 @@ def test_trials_needed_is_the_fewest_whose_bound_can_reach_the_target():
     assert trials_needed(0.99) == 381
 
 
+@pytest.mark.slow
 def test_tune_finds_a_passing_velocity_at_least_the_cells_own(run_cli):
     result = run_cli(
         "tune",

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from conftest import SAMPLES
 from krlgen.model.cell import load_cell
+from support import SAMPLES
 from verifier.cell.physical_cell import GraspState
 from verifier.trial.verdict import classify, grasp_error, verdict_of
 

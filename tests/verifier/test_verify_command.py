@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from conftest import SAMPLES
+from support import SAMPLES
 
 
 @pytest.fixture

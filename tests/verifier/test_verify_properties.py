@@ -13,16 +13,16 @@ import shutil
 
 import pytest
 import yaml
-from click.testing import CliRunner
+from click.testing import Result
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 from test_build_properties import mutated_cell
 from test_parser_properties import DAT, SRC, mutated
 
 import verifier.trial.verify
-from conftest import SAMPLES
 from fuzzing import examples
-from krlgen.cli import main
+from support import SAMPLES
+from support.cli import exit_code_of, invoke
 
 SAMPLE_CELL = yaml.safe_load((SAMPLES / "cell.yaml").read_text(encoding="utf-8"))
 TRIAL_S = 0.5
@@ -120,7 +120,7 @@ def short_trials():
 def built(tmp_path_factory):
     """A tree built from samples/cell.yaml, and a folder for the files of each example."""
     krc = tmp_path_factory.mktemp("built") / "KRC"
-    result = CliRunner().invoke(main, ["build", str(SAMPLES / "cell.yaml"), "-o", str(krc)])
+    result = invoke("build", SAMPLES / "cell.yaml", "-o", krc)
     assert result.exit_code == 0, result.output
     return krc, tmp_path_factory.mktemp("examples"), itertools.count()
 
@@ -129,23 +129,24 @@ def built(tmp_path_factory):
 RUNTIME_ERROR = r"^(\S+\.(src|dat|sub):\d+: )?error: \S"
 
 
-def verify(*args) -> object:
-    return CliRunner().invoke(main, ["verify", *map(str, args)], catch_exceptions=False)
+def verify(*args) -> Result:
+    """`krlgen verify ARGS...` in-process; an exception ends it as click's Result, not the test."""
+    return invoke("verify", *args, catch_exceptions=True)
 
 
 def assert_clear_ending(result, files: list) -> None:
     """Exit 1 with a verdict, or exit 2 with `file:line:col: error:` (`file:line:` for a program
-    that cannot start) naming one of `files`."""
-    assert result.exit_code in (1, 2), (result.exit_code, result.output)
-    event(f"exit {result.exit_code}")
-    assert "Traceback" not in result.output
+    that cannot start) naming one of `files`. An exception fails, with its traceback."""
+    code = exit_code_of(result)
+    event(f"exit {code}")
     lines = result.stderr.splitlines()
-    if result.exit_code == 2:
+    if code == 2:
         assert lines[-1] == "krlgen verify: nothing verified", result.stderr
         named = "|".join(re.escape(str(f)) for f in files)
         pattern = rf"^({named})\S*?(:\d+){{0,2}}: error: \S"
         assert any(re.match(pattern, line) for line in lines[:-1]), result.stderr
-    else:
+    else:  # a trial cut at TRIAL_S cannot pick the cable, so the verdict fails it: exit 1
+        assert code == 1, (code, result.output)
         assert result.stdout.startswith("outcome: "), result.stdout
         for line in lines:
             assert line.startswith("note: ") or re.match(RUNTIME_ERROR, line), line
@@ -181,7 +182,7 @@ def test_a_random_document_as_the_cell_file_is_a_clear_error(built, text):
     cell = examples / f"cell-{next(count)}.yaml"
     cell.write_text(text, encoding="utf-8")
     result = verify(krc, "--cell", cell)
-    assert result.exit_code == 2, result.output
+    assert exit_code_of(result) == 2, result.output
     assert_clear_ending(result, [cell])
 
 

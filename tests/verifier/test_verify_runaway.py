@@ -13,7 +13,8 @@ import re
 
 import pytest
 
-from conftest import SAMPLES, line_of
+from support import SAMPLES, line_of
+from support.cli import exit_code_of
 
 HANG_AFTER = "  V_FEED=V_F\r\n"  # the first statement of PICK_DLO after its settings
 ENDLESS_LOOP = "  LOOP\r\n    N_TRY=0\r\n  ENDLOOP\r\n"
@@ -41,24 +42,24 @@ def test_an_endless_loop_without_motion_ends_with_an_error_at_its_line(hanging, 
     message = (
         "100000 statements without simulated time passing: an endless loop without motion or wait?"
     )
-    result = run_cli("verify", tree)
-    assert result.exit_code == 1
+    result = run_cli("verify", tree, catch_exceptions=True)
+    assert exit_code_of(result) == 1, result.output  # the verdict's exit 1, not an exception's
     assert result.stdout.startswith("outcome: U, unsuccessful: ")
     assert f"the program stopped with an error: {message}" in result.stdout
     line = line_of(text, "    N_TRY=0\r\n  ENDLOOP")
     assert f"{program}:{line}: error: {message}" in result.stderr.splitlines()
     assert "cycle time: 0.000 s" in result.stdout
-    assert "Traceback" not in result.output
 
     report = json.loads(run_cli("verify", tree, "--json").stdout)
     assert report["outcome"] == "U" and report["agrees"] is False
     assert report["error"] == {"message": message, "file": str(program), "line": line}
 
 
+@pytest.mark.slow
 def test_a_wait_that_never_comes_true_ends_at_the_time_limit(hanging, run_cli):
     tree, program, text = hanging(WAIT_FOREVER)
-    result = run_cli("verify", tree)
-    assert result.exit_code == 1
+    result = run_cli("verify", tree, catch_exceptions=True)
+    assert exit_code_of(result) == 1, result.output  # the verdict's exit 1, not an exception's
     assert result.stdout.startswith("outcome: U, unsuccessful: ")
     line = line_of(text, "WAIT FOR $IN[100]")
     errors = [e for e in result.stderr.splitlines() if ": error: " in e]
@@ -66,4 +67,3 @@ def test_a_wait_that_never_comes_true_ends_at_the_time_limit(hanging, run_cli):
     assert errors[0].startswith(f"{program}:{line}: error: still running after 60 s of simulated")
     cycle_time = float(re.search(r"cycle time: ([0-9.]+) s", result.stdout)[1])
     assert 60.0 <= cycle_time < 60.1
-    assert "Traceback" not in result.output

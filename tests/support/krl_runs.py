@@ -1,4 +1,4 @@
-"""Helpers for the interpreter's tests: run KRL given as text on the controller model."""
+"""Run KRL given as text on the controller model, and read the data lists it leaves."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Helpers for the verifier's tests: check a program given as text, the way `krlgen check` does."""
+"""Check KRL given as text, the way `krlgen check` does: the static checks of a module or a tree."""
 
 from __future__ import annotations
 
