@@ -5,8 +5,8 @@ temporary tree and, after the imports, times `verifier.trial.verify.trial` `runs
 0.6 s of CPU time on one core, median). A first trial logs the controller's axes and gripper
 valves at every tick; replaying them into a fresh CellSim without the controller and the
 interpreter gives the cost of the physics of the same trial alone, and the verifier's overhead
-over it (goal: at most 25 %). The two are interleaved (timing noise on a shared machine,
-sim-facts.md pitfall 12). Last, the process's peak memory (goal: at most 300 MB).
+over it (goal: at most 25 %). The two are interleaved (timing noise on a shared machine
+reaches a factor of 2). Last, the process's peak memory (goal: at most 300 MB).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 # The paper's cell with cable form A w: cable form A wrapped over with plain white PVC tape.
 # Scan distance d = 0.08 m, as in samples/cell.yaml.
-# Units: every quantity says its unit; a bare number is read in the unit the README lists.
+# Units: every quantity says its unit; a bare number is read in the unit docs/cell-file.md lists.
 
 robot:
   model: KR 15

@@ -1,6 +1,6 @@
 # The paper's cell with cable form C: a bundle of single wires with PVC sheaths of
 # different colours. Scan distance d = 0.08 m.
-# Units: every quantity says its unit; a bare number is read in the unit the README lists.
+# Units: every quantity says its unit; a bare number is read in the unit docs/cell-file.md lists.
 
 robot:
   model: KR 15

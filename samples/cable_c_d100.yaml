@@ -1,6 +1,6 @@
 # The paper's cell with cable form C: a bundle of single wires with PVC sheaths of
 # different colours, at the larger scan distance d = 0.1 m (the start is 20 mm further back).
-# Units: every quantity says its unit; a bare number is read in the unit the README lists.
+# Units: every quantity says its unit; a bare number is read in the unit docs/cell-file.md lists.
 
 robot:
   model: KR 15

@@ -1,6 +1,6 @@
 # The paper's cell: a KR 15 on a KR C1 picks cable form A (13 mm, black textile tape) from a
 # gallows. Scan distance d = 0.08 m (B1's lens to the cable, along the feed direction).
-# Units: every quantity says its unit; a bare number is read in the unit the README lists.
+# Units: every quantity says its unit; a bare number is read in the unit docs/cell-file.md lists.
 
 robot:
   model: KR 15

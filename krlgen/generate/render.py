@@ -39,7 +39,7 @@ RESULTS = (
     Result("RES_GRIPPER_FAULT", 7, "the gripper's feedback input did not confirm the jaws"),
 )
 
-# Half the KR C1's interrupt detection uncertainty (skill.md): the mean delay the controller adds.
+# Half the KR C1's 14 ms interrupt detection uncertainty (the paper): the controller's mean delay.
 DETECTION_DELAY_S = 0.007
 
 # The files a build writes, relative to the output folder, and the template of each.

@@ -1,8 +1,8 @@
 """Robot data the generator checks a cell against: geometry, axis limits, path speed.
 
 The KR 15 has no public data sheet in our sources; its KR C1-era sibling geometry (the ROS-Industrial
-KR 16-2 description, the same low-payload family) stands in for it, as `shared/docs/sim-facts.md`
-records. Real KR 15/2 numbers replace the table below without touching the code.
+KR 16-2 description, the same low-payload family) stands in for it (docs/sources.md, "The robot").
+Real KR 15/2 numbers replace the table below without touching the code.
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def wrist_point(
     $WORLD is taken to be the robot foot ($ROBROOT), as on a floor-mounted robot.
     """
     flange = base * pose * tool.inverse()
-    # The flange's Z axis points out of the flange (sim-facts.md, section 1.4).
+    # The flange's Z axis points out of the flange (KUKA's FLANGE is ROS-I's `tool0`).
     z_axis = rotate(flange.rotation, (0.0, 0.0, 1.0))
     d = model.wrist_to_flange_mm
     return (flange.x - d * z_axis[0], flange.y - d * z_axis[1], flange.z - d * z_axis[2])

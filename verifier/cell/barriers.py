@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 # How much of the emitted infrared a surface sends back, relative to white paper. Assumed, not
-# measured: the paper (skill.md) says only that plain white works best and black tape worst.
+# measured: the paper says only that plain white works best and black tape worst.
 REFLECTIVITY = {"black_tape": 0.25, "coloured_bundle": 0.55, "white_pvc": 0.9}
 
 

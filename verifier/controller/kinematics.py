@@ -1,7 +1,7 @@
 """Kinematics of the controller model: forward and inverse, Status and Turn, limits, errors.
 
 The joint chain is the ROS-Industrial KR 16-2 description (the KR 15 stand-in,
-`shared/docs/sim-facts.md` section 1), with the numbers taken from a `krlgen.model.robot.RobotModel`:
+docs/sources.md, "The robot"), with the numbers taken from a `krlgen.model.robot.RobotModel`:
 joint value = KUKA axis angle; A1 turns about -Z at the A2 height, A2 and A3 about +Y, A4 about
 -X, A5 about +Y, A6 about -X; A2 sits `shoulder_offset_mm` in front of A1, A3 `upper_arm_mm`
 along the upper arm, the wrist point `forearm_mm` along the forearm and `forearm_offset_mm`
@@ -10,7 +10,7 @@ URDF's last link turned +90 deg about Y (ROS-I `tool0`): its Z axis points out o
 $WORLD is the robot foot ($ROBROOT); $BASE is given in $WORLD, $TOOL in FLANGE, and a
 Cartesian position is the TCP in $BASE, as in KRL.
 
-Status and Turn (krl-reference 5.5 marks the bits [M]; what is chosen here, and why):
+Status and Turn (no public source settles every bit; what is chosen here, and why):
 
 - S bit 0 = 1: the wrist point lies in the overhead area, i.e. its X in the A1 coordinate system
   (the foot frame turned with A1) is negative. This is the KUKA manual's definition as quoted on
@@ -174,7 +174,7 @@ def link_joint_origins(model: RobotModel) -> tuple[tuple[float, float, float], .
     )
 
 
-# The joints' axes in their own frames (ROS-I KR 16-2, sim-facts.md section 1.3).
+# The joints' axes in their own frames (ROS-I KR 16-2: A1, A4 and A6 turn about negative axes).
 LINK_JOINT_AXES = ((0, 0, -1), (0, 1, 0), (0, 1, 0), (-1, 0, 0), (0, 1, 0), (-1, 0, 0))
 
 

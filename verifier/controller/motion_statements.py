@@ -77,7 +77,7 @@ class MotionStatements:
         self, distance: int, delay_s: float, action: ast.Statement, priority, frame
     ) -> None:
         """TRIGGER WHEN DISTANCE: `action` runs `delay_s` after the start (0) or end (1) of the
-        next motion block, in parallel with the motion (krl-reference 4)."""
+        next motion block, in parallel with the motion."""
         if distance == 0 and delay_s < 0:
             raise KrlRuntimeError("TRIGGER WHEN DISTANCE=0 needs DELAY >= 0")
         self._triggers.append(Trigger(distance, delay_s, action, priority, frame))

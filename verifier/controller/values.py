@@ -111,7 +111,7 @@ _POS = [*_FRAME, ("S", INT), ("T", INT)]
 
 
 def predefined_types() -> TypeTable:
-    """The structures and enums every profile knows (krl-reference 3.4)."""
+    """The structures and enums every profile knows (KSS 8's $OPERATE declares them)."""
     return TypeTable(
         structs={
             "AXIS": list(_AXES),

@@ -1,6 +1,6 @@
 """Running every fault (`krlgen verify --faults all`) and judging each: did the program handle
-the fault as skill.md demands (verifier.trial.faults says what each fault breaks and which results
-it demands)."""
+the fault as the skill's error handling must (verifier.trial.faults says what each fault breaks
+and which results it demands)."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from verifier.trial.verdict import Verdict
 
 
 def judge(faults: tuple[Fault, ...], verdict: Verdict, cell: Cell) -> tuple[bool, str]:
-    """Whether the program handled `faults` as skill.md demands, and why (or why not)."""
+    """Whether the program handled `faults` with a result they demand, and why (or why not)."""
     result = verdict.program_result_name
     if verdict.error is not None:
         return False, f"the program stopped with an error: {verdict.error['message']}"
@@ -27,7 +27,7 @@ def judge(faults: tuple[Fault, ...], verdict: Verdict, cell: Cell) -> tuple[bool
         return False, f"{result} disagrees with the cell ({verdict.outcome})"
     expected = {r: why for f in faults for r, why in f.expected.items()}
     if expected and result not in expected:
-        return False, f"{result}, but skill.md demands {' or '.join(expected)}"
+        return False, f"{result}, but the skill's error handling demands {' or '.join(expected)}"
     moved = [e["t"] for e in verdict.events if e["kind"] == "motion_start"]
     if moved and any(f.robot_stays for f in faults):
         return False, f"{result}, but the robot moved (at {moved[0]:.3f} s): it must stay"
@@ -44,7 +44,7 @@ class FaultTrial:
 
     fault: str
     verdict: Verdict | None
-    expected: tuple[str, ...]  # the results skill.md demands; empty: any the cell agrees with
+    expected: tuple[str, ...]  # the results the fault demands; empty: any the cell agrees with
     handled: bool
     why: str
 
@@ -97,5 +97,5 @@ def fault_table(trials: list[FaultTrial]) -> str:
             f"{t.fault:<18} {result:<18} {outcome:<7} {'yes' if t.handled else 'NO':<7} {t.why}"
         )
     handled = sum(t.handled for t in trials)
-    lines.append(f"{handled} of {len(trials)} faults handled as skill.md demands")
+    lines.append(f"{handled} of {len(trials)} faults handled as the skill's error handling demands")
     return "\n".join(lines)

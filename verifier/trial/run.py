@@ -1,7 +1,7 @@
 """`krlgen run`: load a program with the files of its folder, drive its inputs, report the run.
 
 A stimulus file is a YAML list of `{at: SECONDS, input: N, value: true|false}`. The report is the
-JSON object of the README (status, error, time_s, globals, events, trace) or its human form.
+JSON object of docs/commands.md (status, error, time_s, globals, events, trace) or its human form.
 """
 
 from __future__ import annotations
