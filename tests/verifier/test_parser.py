@@ -673,3 +673,13 @@ def test_generated_program_parses_fast():
 def test_minimal_modules(text):
     module = parse_text(text, "t")
     assert module.routines or module.datalist
+
+
+def test_walk_visits_every_node_in_source_order_even_a_thousand_levels_deep():
+    text = "DEF DEEP()\n" + "IF TRUE THEN\n" * 1000 + "A=1\n" + "ENDIF\n" * 1000 + "END\n"
+    module = parse_text(text, "DEEP.src")
+    nodes = list(ast.walk(module))
+    assert sum(isinstance(n, ast.If) for n in nodes) == 1000
+    ifs = [n for n in nodes if isinstance(n, ast.If)]
+    assert [n.line for n in ifs] == sorted(n.line for n in ifs)  # outermost first
+    assert isinstance(nodes[-1], ast.IntLiteral)  # the assignment's value, innermost and last

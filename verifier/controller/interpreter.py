@@ -188,7 +188,7 @@ class Interpreter:
 
     def unary(self, expr: ast.UnaryOp, frame: Frame):
         value = self.eval(expr.operand, frame)
-        op = expr.op.upper()
+        op = expr.op
         if op == "NOT":
             if not isinstance(value, bool):
                 raise KrlRuntimeError(f"NOT needs a BOOL, not {type_name_of(value)}")
@@ -200,7 +200,7 @@ class Interpreter:
         return -value if op == "-" else value
 
     def binary(self, expr: ast.BinaryOp, frame: Frame):
-        op = expr.op.upper()
+        op = expr.op
         left = self.eval(expr.left, frame)
         right = self.eval(expr.right, frame)
         if op in ARITHMETIC:
@@ -699,19 +699,7 @@ def _compare(op: str, left, right) -> bool:
 
 
 def _names(expr) -> list[ast.Name]:
-    out = []
-    stack = [expr]
-    while stack:
-        node = stack.pop()
-        if isinstance(node, ast.Name):
-            out.append(node)
-        elif isinstance(node, ast.Node):
-            for value in vars(node).values():
-                if isinstance(value, ast.Node):
-                    stack.append(value)
-                elif isinstance(value, tuple):
-                    stack.extend(v for v in value if isinstance(v, ast.Node))
-    return out
+    return [node for node in ast.walk(expr) if isinstance(node, ast.Name)]
 
 
 def _own_names(stmt: ast.Statement) -> list[ast.Name]:

@@ -121,7 +121,7 @@ class Controller(SystemState, MotionStatements):
 
     def const_eval(self, expr: ast.Expr):
         """Initial values of data lists: literals, aggregates, signs, enum values."""
-        for node in _nodes(expr):
+        for node in ast.walk(expr):
             if isinstance(node, ast.Name):
                 raise KrlRuntimeError(f"{node.name}: a data-list initial value must be a constant")
         return self._constants.eval(expr, None)
@@ -405,18 +405,6 @@ class _Types:
     """What the constant evaluator needs of a program before the program is loaded."""
 
     types: object
-
-
-def _nodes(expr):
-    stack = [expr]
-    while stack:
-        node = stack.pop()
-        yield node
-        for value in vars(node).values():
-            if isinstance(value, ast.Node):
-                stack.append(value)
-            elif isinstance(value, tuple):
-                stack.extend(v for v in value if isinstance(v, ast.Node))
 
 
 def _json(value, t: KrlType, types):

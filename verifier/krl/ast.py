@@ -8,7 +8,8 @@ their type. Names are kept as written (KRL is case-insensitive, so compare them 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, fields
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -572,3 +573,35 @@ STATEMENT_KEYWORDS: dict[type[Statement], str] = {
 def statement_types(keywords: frozenset[str]) -> tuple[type[Statement], ...]:
     """The statement classes that begin with one of `keywords` ("WAIT FOR", "HALT")."""
     return tuple(cls for cls, keyword in STATEMENT_KEYWORDS.items() if keyword in keywords)
+
+
+# ---------------------------------------------------------------- walking the tree
+
+_CHILD_FIELDS: dict[type, tuple[str, ...]] = {}
+
+
+def iter_child_nodes(node: Node) -> Iterator[Node]:
+    """The nodes directly inside `node`, in source order (as CPython's `ast.iter_child_nodes`)."""
+    names = _CHILD_FIELDS.get(type(node))
+    if names is None:
+        names = _CHILD_FIELDS[type(node)] = tuple(
+            f.name for f in fields(node) if f.name not in ("line", "column")
+        )
+    for name in names:
+        value = getattr(node, name)
+        if isinstance(value, Node):
+            yield value
+        elif isinstance(value, tuple):
+            for item in value:
+                if isinstance(item, Node):
+                    yield item
+
+
+def walk(node: Node) -> Iterator[Node]:
+    """`node` and every node inside it, depth first in source order. Iterative, so a program
+    nested a thousand levels deep cannot exhaust Python's recursion limit."""
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        yield current
+        stack.extend(reversed(tuple(iter_child_nodes(current))))

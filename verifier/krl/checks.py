@@ -10,7 +10,7 @@ a WAIT FOR that may never end) are warnings.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 from krlgen.model.controllers import PROFILES, ControllerProfile, first_profile
 from krlgen.model.diagnostics import Finding
@@ -52,29 +52,11 @@ class Scope:
     symbols: dict[str, Symbol] = field(default_factory=dict)
 
 
-def children(node: ast.Node) -> Iterator[ast.Node]:
-    """The nodes directly inside `node`, in field order."""
-    for f in fields(node):
-        value = getattr(node, f.name)
-        if isinstance(value, ast.Node):
-            yield value
-        elif isinstance(value, tuple):
-            for item in value:
-                if isinstance(item, ast.Node):
-                    yield item
-
-
-def walk(node: ast.Node) -> Iterator[ast.Node]:
-    yield node
-    for child in children(node):
-        yield from walk(child)
-
-
 def statements(body: tuple[ast.Statement, ...]) -> Iterator[ast.Statement]:
     """Every statement of a body, nested ones included, in order."""
     for stmt in body:
         yield stmt
-        for child in children(stmt):
+        for child in ast.iter_child_nodes(stmt):
             if isinstance(child, ast.Statement):
                 yield from statements((child,))
             elif isinstance(child, ast.Case):
@@ -276,7 +258,7 @@ class ModuleChecker:
 
     def check_expressions_in(self, items, scopes: list[Scope], file: str) -> None:
         for item in items:
-            for node in walk(item):
+            for node in ast.walk(item):
                 if isinstance(node, ast.Name):
                     self.check_name(node, scopes, file)
                 elif isinstance(node, ast.Call):
@@ -464,8 +446,8 @@ class ModuleChecker:
             if not condition.value:
                 self.report(stmt, "WAIT FOR FALSE never ends", severity="warning")
             return
-        names = [n for n in walk(condition) if isinstance(n, ast.Name)]
-        calls = [n for n in walk(condition) if isinstance(n, ast.Call)]
+        names = [n for n in ast.walk(condition) if isinstance(n, ast.Name)]
+        calls = [n for n in ast.walk(condition) if isinstance(n, ast.Call)]
         changeable = calls or any(
             (sym := self.lookup(n.name, scopes)) is None or sym.kind != "local" for n in names
         )
@@ -568,7 +550,7 @@ class ModuleChecker:
                         labels[key] = (stmt, path)
                 elif isinstance(stmt, ast.Goto):
                     gotos.append((stmt, path))
-                for child in children(stmt):
+                for child in ast.iter_child_nodes(stmt):
                     if isinstance(child, ast.Case):
                         visit(child.body, (*path, id(child)))
                 blocks = [
