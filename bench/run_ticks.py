@@ -21,7 +21,6 @@ from krlgen.model.cell import load_cell
 from verifier.cell.ideal_cell import IdealCell
 from verifier.controller.kinematics import start_axes
 from verifier.controller.krc import Controller
-from verifier.krl import ast
 from verifier.krl.parser import decode_source, parse_text
 from verifier.krl.program_tree import KrlModule, ProgramTree
 
@@ -35,10 +34,7 @@ def main() -> None:
     module = KrlModule(name="PICK_DLO", folder=ROOT)
     module.code = parse_text(decode_source(files["R1/Program/PICK_DLO.src"]), "PICK_DLO.src")
     module.data = parse_text(decode_source(files["R1/Program/PICK_DLO.dat"]), "PICK_DLO.dat")
-    args = tuple(
-        ast.RealLiteral(value=v, text=str(v), line=1, column=1)
-        for v in (cell.skill.v_scan, cell.skill.v_feed)
-    )
+    args = (cell.skill.v_scan, cell.skill.v_feed)
     per_tick, hook_share = [], []
     for _ in range(runs):
         tree = ProgramTree(modules=[module], by_name={"PICK_DLO": module})

@@ -85,8 +85,7 @@ UNWINDING_SIGNALS = [
     "verifier.controller.interpreter.LoopExit",
     "verifier.controller.interpreter.GotoSignal",
     "verifier.controller.interpreter.ReturnSignal",
-    "verifier.controller.interpreter.ResumeUnwind",
-    "verifier.controller.krc.ResumeRequest",
+    "verifier.controller.interpreter.Resume",
 ]
 
 

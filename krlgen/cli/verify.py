@@ -163,6 +163,7 @@ def command(
             click.echo(line)
         if verdict.error is not None:  # where the program stopped, as `krlgen run` says it
             error = verdict.error
-            where = f"{error['file']}:{error['line']}: " if error["file"] else ""
+            column = f":{error['column']}" if error["column"] else ""
+            where = f"{error['file']}:{error['line']}{column}: " if error["file"] else ""
             click.echo(f"{where}error: {error['message']}", err=True)
     finish(passed)

@@ -16,7 +16,6 @@ from support import SAMPLES
 from verifier.cell.physical_cell import CellSim, GraspState
 from verifier.controller.kinematics import tcp_pose
 from verifier.controller.krc import Controller, RunResult
-from verifier.krl import ast
 from verifier.krl.program_tree import load_tree
 from verifier.trial.verify import sim_parameters
 
@@ -53,10 +52,7 @@ def pick(
             path.append((c.time_s, pose.x, pose.y))
 
         controller.tick_hooks.append(log_tcp)
-        args = tuple(
-            ast.RealLiteral(value=v, text=str(v), line=1, column=1)
-            for v in (cell.skill.v_scan, cell.skill.v_feed if v_feed is None else v_feed)
-        )
+        args = (cell.skill.v_scan, cell.skill.v_feed if v_feed is None else v_feed)
         result = controller.run("PICK_DLO", args, 60.0)
         assert result.status == "ok", result.error and result.error.text
         end = tcp_pose(controller.model, controller.main_run.axes, base, tool)

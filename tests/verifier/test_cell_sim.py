@@ -19,7 +19,6 @@ from verifier.cell.bullet import pb
 from verifier.cell.physical_cell import CellSim
 from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
 from verifier.controller.krc import Controller
-from verifier.krl import ast
 from verifier.krl.program_tree import load_tree
 
 CELL = load_cell(SAMPLES / "cell.yaml")
@@ -194,10 +193,7 @@ def test_the_generated_program_picks_the_physical_cable(tmp_path: Path, sim):
         (tmp_path / Path(rel).name).write_bytes(content)
     controller = Controller(load_tree([tmp_path]), axes=start_axes(CELL))
     sim.attach(controller)
-    args = tuple(
-        ast.RealLiteral(value=v, text=str(v), line=1, column=1)
-        for v in (CELL.skill.v_scan, CELL.skill.v_feed)
-    )
+    args = (CELL.skill.v_scan, CELL.skill.v_feed)
     result = controller.run("PICK_DLO", args, until_s=30.0)
     assert result.status == "ok", result.error and result.error.text
     assert controller.data_lists()["PICK_RESULT"] == 1

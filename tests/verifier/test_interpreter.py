@@ -288,3 +288,28 @@ def test_goto_into_a_block_is_a_runtime_error(tmp_path):
 
 def test_exit_outside_a_loop_is_a_runtime_error(tmp_path):
     assert "EXIT outside a loop" in error(tmp_path, "  EXIT\n").text
+
+
+def test_the_main_routine_takes_python_values_as_its_arguments(tmp_path):
+    from support.krl_runs import controller_for
+
+    src = (
+        "DEF PROG(V:IN, ON:IN, TIMES:IN)\n  DECL REAL V\n  DECL BOOL ON\n  DECL INT TIMES\n"
+        "  R=V\n  B=ON\n  N=TIMES\nEND\n"
+    )
+    controller = controller_for(tmp_path, {"PROG.src": src, "PROG.dat": DAT})
+    result = controller.run("PROG", (0.2, True, 3))
+    assert result.status == "ok", result.error and result.error.text
+    assert (data(controller, "N"), data(controller, "B")) == (3, True)
+    assert data(controller, "R") == pytest.approx(0.2)  # stored as a REAL: single precision
+
+
+def test_a_call_in_a_data_list_is_no_constant_and_names_its_line(tmp_path):
+    from support.krl_runs import controller_for
+    from verifier.controller.values import KrlRuntimeError
+
+    dat = "DEFDAT PROG\n  DECL INT N=0\n  DECL REAL R=SQRT(4.0)\nENDDAT\n"
+    with pytest.raises(KrlRuntimeError) as raised:
+        controller_for(tmp_path, {"PROG.src": "DEF PROG()\nEND\n", "PROG.dat": dat})
+    assert raised.value.text == "SQRT(...): a data-list initial value must be a constant"
+    assert (raised.value.file.endswith("PROG.dat"), raised.value.line) == (True, 3)

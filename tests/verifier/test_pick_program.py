@@ -36,9 +36,7 @@ def run_skill(tmp_path: Path, sensor: GeometricCell, v_scan: float = 0.2, v_feed
     )
     controller = Controller(load_tree([tmp_path]), axes=tuple(axes))
     controller.tick_hooks.append(sensor)
-    from verifier.krl import ast
-
-    args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in (v_scan, v_feed))
+    args = (v_scan, v_feed)
     result = controller.run("PICK_DLO", args, until_s=60.0)
     assert result.status == "ok", result.error and f"{result.error.line}: {result.error.text}"
     return controller, result
@@ -127,9 +125,7 @@ def test_latency_compensation_moves_the_measured_middle_back_along_the_motion(tm
         )
         controller = Controller(load_tree([folder]), axes=tuple(axes))
         controller.tick_hooks.append(IdealCell(cell))
-        from verifier.krl import ast
-
-        args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in (0.6, 0.1))
+        args = (0.6, 0.1)
         result = controller.run("PICK_DLO", args, until_s=60.0)
         assert result.status == "ok" and data(controller, "PICK_RESULT") == 1
         seen = data(controller, "P_SEEN")

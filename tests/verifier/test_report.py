@@ -15,7 +15,6 @@ from support import SAMPLES
 from verifier.cell.ideal_cell import IdealCell
 from verifier.controller.kinematics import start_axes
 from verifier.controller.krc import Controller
-from verifier.krl import ast
 from verifier.krl.program_tree import load_tree
 from verifier.trial.report import INTERRUPT_GID, TrialRecorder, timeline_figure
 from verifier.trial.verify import locate, trial
@@ -135,10 +134,7 @@ def test_latched_positions_are_what_the_program_read_from_pos_int(built):
     controller.tick_hooks.append(IdealCell(cell))
     recorder = TrialRecorder(cell)
     recorder.attach(controller)
-    args = tuple(
-        ast.RealLiteral(value=v, text=str(v), line=1, column=1)
-        for v in (cell.skill.v_scan, cell.skill.v_feed)
-    )
+    args = (cell.skill.v_scan, cell.skill.v_feed)
     result = controller.run(cell.skill.name, args, 60.0)
     assert result.status == "ok"
     recorder.finish(controller)

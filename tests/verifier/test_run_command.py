@@ -40,7 +40,7 @@ def test_runtime_error_exits_1_with_file_and_line(tmp_path, run_cli):
     prog = write(tmp_path, src="DEF PROG()\r\n  COUNT=COUNT/0\r\nEND\r\n")
     result = run_cli("run", prog)
     assert result.exit_code == 1
-    assert f"{prog}:2: error: Division by 0 (message 1441)" in result.stderr
+    assert f"{prog}:2:3: error: Division by 0 (message 1441)" in result.stderr
 
 
 def test_until_ends_a_waiting_program(tmp_path, run_cli):

@@ -126,7 +126,7 @@ def built(tmp_path_factory):
 
 
 # How a verdict names the program's runtime error (where it stopped), as `krlgen run` does.
-RUNTIME_ERROR = r"^(\S+\.(src|dat|sub):\d+: )?error: \S"
+RUNTIME_ERROR = r"^(\S+\.(src|dat|sub):\d+:\d+: )?error: \S"
 
 
 def verify(*args) -> Result:

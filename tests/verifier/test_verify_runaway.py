@@ -47,12 +47,13 @@ def test_an_endless_loop_without_motion_ends_with_an_error_at_its_line(hanging, 
     assert result.stdout.startswith("outcome: U, unsuccessful: ")
     assert f"the program stopped with an error: {message}" in result.stdout
     line = line_of(text, "    N_TRY=0\r\n  ENDLOOP")
-    assert f"{program}:{line}: error: {message}" in result.stderr.splitlines()
+    # the line and the column where the statement starts (N_TRY=0, indented by 4)
+    assert f"{program}:{line}:5: error: {message}" in result.stderr.splitlines()
     assert "cycle time: 0.000 s" in result.stdout
 
     report = json.loads(run_cli("verify", tree, "--json").stdout)
     assert report["outcome"] == "U" and report["agrees"] is False
-    assert report["error"] == {"message": message, "file": str(program), "line": line}
+    assert report["error"] == {"message": message, "file": str(program), "line": line, "column": 5}
 
 
 @pytest.mark.slow
@@ -64,6 +65,6 @@ def test_a_wait_that_never_comes_true_ends_at_the_time_limit(hanging, run_cli):
     line = line_of(text, "WAIT FOR $IN[100]")
     errors = [e for e in result.stderr.splitlines() if ": error: " in e]
     assert len(errors) == 1
-    assert errors[0].startswith(f"{program}:{line}: error: still running after 60 s of simulated")
+    assert errors[0].startswith(f"{program}:{line}:3: error: still running after 60 s of simulated")
     cycle_time = float(re.search(r"cycle time: ([0-9.]+) s", result.stdout)[1])
     assert 60.0 <= cycle_time < 60.1

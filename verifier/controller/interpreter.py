@@ -9,21 +9,18 @@ RETURN, RESUME) travels as exceptions through those generators. The controller
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 
+from verifier.controller.operators import BUILTIN_FUNCTIONS, binary, compare, is_number, unary
 from verifier.controller.storage import CellRef, ItemRef, ModuleData, Ref, element, member, store
 from verifier.controller.values import (
     UNSET,
+    Aggregate,
     EnumValue,
     KrlRuntimeError,
     KrlType,
-    frame_of,
-    frame_value,
-    string_of,
     type_name_of,
-    wrap_int,
 )
 from verifier.krl import ast
 
@@ -55,10 +52,11 @@ class LoopExit(Exception):
 
 
 class GotoSignal(Exception):
-    def __init__(self, label: str, file: str = "", line: int = 0):
+    def __init__(self, label: str, file: str = "", line: int = 0, column: int = 0):
         self.label = label
         self.file = file
         self.line = line
+        self.column = column
 
 
 class ReturnSignal(Exception):
@@ -66,34 +64,15 @@ class ReturnSignal(Exception):
         self.value = value
 
 
-class ResumeUnwind(Exception):
-    """Thrown into the interrupted program: unwind down to the frame that declared the interrupt."""
+class Resume(Exception):
+    """RESUME, the one signal for it: raised out of the interrupt handler's generator, caught by
+    the controller, which ends the handler threads above the declaring routine and throws the same
+    signal into the interrupted program, where it unwinds down to `frame`, the activation of the
+    routine that declared the interrupt."""
 
     def __init__(self, frame: Frame):
         self.frame = frame
-
-
-BUILTIN_FUNCTIONS: dict[str, Callable] = {
-    "ABS": abs,
-    "SQRT": lambda x: _math(math.sqrt, x, "SQRT of a negative number"),
-    "SIN": lambda x: math.sin(math.radians(x)),
-    "COS": lambda x: math.cos(math.radians(x)),
-    "TAN": lambda x: math.tan(math.radians(x)),
-    "ACOS": lambda x: math.degrees(_math(math.acos, x, "ACOS outside -1..1")),
-    # ATAN2(Y, X) like C; KUKA's order is not certain (docs/model-assumptions.md).
-    "ATAN2": lambda y, x: math.degrees(math.atan2(y, x)),
-}
-
-
-def _math(f, x, message: str):
-    try:
-        return f(x)
-    except ValueError:
-        raise KrlRuntimeError(message) from None
-
-
-ARITHMETIC = {"+", "-", "*", "/"}
-RELATIONAL = {"==", "<>", "<", "<=", ">", ">="}
+        self.thrown = False  # True once the controller has thrown it into the interrupted program
 
 
 class Interpreter:
@@ -179,76 +158,18 @@ class Interpreter:
         if kind is ast.EnumLiteral:
             return EnumValue(expr.name.upper())
         if kind is ast.Aggregate:
-            value = {item.name.upper(): self.eval(item.value, frame) for item in expr.items}
-            value["__partial__"] = True
-            return value
+            return Aggregate(
+                (item.name.upper(), self.eval(item.value, frame)) for item in expr.items
+            )
         if kind is ast.Call:
             return self.call_function(expr, frame)
         raise KrlRuntimeError(f"{kind.__name__} is not an expression krlgen can evaluate")
 
     def unary(self, expr: ast.UnaryOp, frame: Frame):
-        value = self.eval(expr.operand, frame)
-        op = expr.op
-        if op == "NOT":
-            if not isinstance(value, bool):
-                raise KrlRuntimeError(f"NOT needs a BOOL, not {type_name_of(value)}")
-            return not value
-        if op == "B_NOT":
-            return wrap_int(~value)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise KrlRuntimeError(f"'{op}' needs a number, not {type_name_of(value)}")
-        return -value if op == "-" else value
+        return unary(expr.op, self.eval(expr.operand, frame))
 
     def binary(self, expr: ast.BinaryOp, frame: Frame):
-        op = expr.op
-        left = self.eval(expr.left, frame)
-        right = self.eval(expr.right, frame)
-        if op in ARITHMETIC:
-            if not (_number(left) and _number(right)):
-                raise KrlRuntimeError(
-                    f"'{op}' needs numbers, not {type_name_of(left)} and {type_name_of(right)}"
-                )
-            if op == "+":
-                return left + right
-            if op == "-":
-                return left - right
-            if op == "*":
-                return left * right
-            if right == 0:
-                raise KrlRuntimeError("Division by 0", 1441)
-            if isinstance(left, int) and isinstance(right, int):
-                quotient = abs(left) // abs(right)
-                return quotient if (left >= 0) == (right >= 0) else -quotient
-            return left / right
-        if op in RELATIONAL:
-            return _compare(op, left, right)
-        if op in ("AND", "OR", "EXOR"):
-            if not (isinstance(left, bool) and isinstance(right, bool)):
-                raise KrlRuntimeError(
-                    f"{op} needs BOOL operands, not {type_name_of(left)} and "
-                    f"{type_name_of(right)} (comparisons bind weaker than {op})"
-                )
-            return (
-                (left and right)
-                if op == "AND"
-                else (left or right)
-                if op == "OR"
-                else left != right
-            )
-        if op in ("B_AND", "B_OR", "B_EXOR"):
-            if not (isinstance(left, int) and isinstance(right, int)):
-                raise KrlRuntimeError(f"{op} needs INT operands")
-            return left & right if op == "B_AND" else left | right if op == "B_OR" else left ^ right
-        if op == ":":
-            return self.geometric(left, right)
-        raise KrlRuntimeError(f"operator {op} is not modelled")
-
-    def geometric(self, left, right):
-        """`left:right`: frames chained; the result keeps the right operand's other components."""
-        if not (isinstance(left, dict) and isinstance(right, dict)):
-            raise KrlRuntimeError("':' needs two frames or positions")
-        right = {k: v for k, v in right.items() if k != "__partial__"}
-        return frame_value(frame_of(left) * frame_of(right), right)
+        return binary(expr.op, self.eval(expr.left, frame), self.eval(expr.right, frame))
 
     def call_function(self, call: ast.Call, frame: Frame):
         name = call.name.upper()
@@ -303,19 +224,10 @@ class Interpreter:
         caller: Frame,
         is_handler: bool = False,
     ) -> Exec:
-        """Run a routine to its end (for a function the value arrives as a ReturnSignal)."""
-        routine, module = target
-        if len(call.args) > len(routine.params):
-            raise KrlRuntimeError(
-                f"{routine.name} takes {len(routine.params)} parameters, {len(call.args)} given"
-            )
-        if caller.depth >= self.machine.max_call_depth:
-            raise KrlRuntimeError(
-                f"call stack too deep (more than {self.machine.max_call_depth} "
-                "levels): endless recursion?"
-            )
-        frame = Frame(routine, module, depth=caller.depth + 1, is_handler=is_handler)
-        declared = _declared_types(routine, self)
+        """Run a routine to its end as the program calls it: the arguments are expressions in
+        the caller's frame (for a function the value arrives as a ReturnSignal)."""
+        routine = target[0]
+        frame, declared = self._activation(target, len(call.args), caller, is_handler)
         for param, arg in zip(routine.params, call.args):
             key = param.name.upper()
             t = declared.get(key)
@@ -330,6 +242,48 @@ class Interpreter:
                 cell = _cell(key, t, self)
                 cell.value = store(cell.value, self.eval(arg, caller), t, self.types, param.name)
                 frame.cells[key] = cell
+        yield from self._execute(target, frame, declared)
+
+    def call_with_values(
+        self, target: tuple[ast.Routine, ModuleData], values: tuple, caller: Frame
+    ) -> Exec:
+        """Run a routine to its end, called from outside the program (the controller's main
+        call): the arguments are Python values (bool, int, float), each stored into its
+        parameter as an assignment would."""
+        routine = target[0]
+        frame, declared = self._activation(target, len(values), caller, is_handler=False)
+        for param, value in zip(routine.params, values):
+            key = param.name.upper()
+            t = declared.get(key)
+            if t is None:
+                raise KrlRuntimeError(f"the parameter {param.name} of {routine.name} has no type")
+            cell = _cell(key, t, self)
+            cell.value = store(cell.value, value, t, self.types, param.name)
+            frame.cells[key] = cell
+        yield from self._execute(target, frame, declared)
+
+    def _activation(
+        self, target: tuple[ast.Routine, ModuleData], n_args: int, caller: Frame, is_handler: bool
+    ) -> tuple[Frame, dict[str, KrlType]]:
+        """A new frame for `target` called with `n_args` arguments, and its declared types."""
+        routine, module = target
+        if n_args > len(routine.params):
+            raise KrlRuntimeError(
+                f"{routine.name} takes {len(routine.params)} parameters, {n_args} given"
+            )
+        if caller.depth >= self.machine.max_call_depth:
+            raise KrlRuntimeError(
+                f"call stack too deep (more than {self.machine.max_call_depth} "
+                "levels): endless recursion?"
+            )
+        frame = Frame(routine, module, depth=caller.depth + 1, is_handler=is_handler)
+        return frame, _declared_types(routine, self)
+
+    def _execute(
+        self, target: tuple[ast.Routine, ModuleData], frame: Frame, declared: dict[str, KrlType]
+    ) -> Exec:
+        """The body of an activation whose parameters are bound: locals, statements, signals."""
+        routine = target[0]
         for key, t in declared.items():
             if key not in frame.cells:
                 frame.cells[key] = _cell(key, t, self)
@@ -340,7 +294,7 @@ class Interpreter:
             raise KrlRuntimeError(
                 f"GOTO {goto.label}: no such label in {routine.name} around "
                 "the GOTO (a GOTO may not jump into a block)"
-            ).at(goto.file, goto.line) from None
+            ).at(goto.file, goto.line, goto.column) from None
         except LoopExit:
             raise KrlRuntimeError("EXIT outside a loop") from None
         except ReturnSignal as signal:
@@ -376,7 +330,7 @@ class Interpreter:
             raise KrlRuntimeError(
                 f"{self.machine.statement_budget} statements without simulated time passing: an "
                 "endless loop without motion or wait?"
-            ).at(frame.module.file, stmt.line)
+            ).at(frame.module.file, stmt.line, stmt.column)
         self.machine.trace(frame, stmt)
         suppressed = self.continue_next
         self.continue_next = False
@@ -392,7 +346,7 @@ class Interpreter:
             if result is not None:
                 yield from result
         except KrlRuntimeError as exc:
-            raise exc.at(frame.module.file, stmt.line) from None
+            raise exc.at(frame.module.file, stmt.line, stmt.column) from None
 
     def stops_advance(self, stmt: ast.Statement, frame: Frame) -> bool:
         """Whether the statement touches what stops the advance run (I/O, imports, positions)."""
@@ -437,8 +391,8 @@ class Interpreter:
             return
         try:
             yield from self.call(target, call, frame)
-        except ResumeUnwind as unwind:
-            if unwind.frame is not frame:
+        except Resume as resume:
+            if resume.frame is not frame:
                 raise
             self.machine.resumed(frame)
         except ReturnSignal:
@@ -455,7 +409,7 @@ class Interpreter:
     def exec_switch(self, stmt: ast.Switch, frame: Frame) -> Exec:
         selector = self.eval(stmt.selector, frame)
         for case in stmt.cases:
-            if any(_compare("==", selector, self.eval(v, frame)) for v in case.values):
+            if any(compare("==", selector, self.eval(v, frame)) for v in case.values):
                 yield from self.block(case.body, frame)
                 return
         if stmt.default:
@@ -511,7 +465,7 @@ class Interpreter:
 
     def exec_wait_sec(self, stmt: ast.WaitSec, frame: Frame) -> Exec:
         seconds = self.eval(stmt.seconds, frame)
-        if not _number(seconds) or seconds < 0:
+        if not is_number(seconds) or seconds < 0:
             raise KrlRuntimeError(f"WAIT SEC needs a time of 0 s or more, not {seconds!r}")
         until = self.machine.time_s + seconds
         if seconds > 0:
@@ -521,7 +475,7 @@ class Interpreter:
         raise ReturnSignal(self.eval(stmt.value, frame) if stmt.value is not None else None)
 
     def exec_goto(self, stmt: ast.Goto, frame: Frame):
-        raise GotoSignal(stmt.label.upper(), frame.module.file, stmt.line)
+        raise GotoSignal(stmt.label.upper(), frame.module.file, stmt.line, stmt.column)
 
     def exec_exit(self, stmt, frame):
         raise LoopExit()
@@ -567,7 +521,7 @@ class Interpreter:
         if distance not in (0, 1):
             raise KrlRuntimeError(f"TRIGGER WHEN DISTANCE={distance}: only 0 (start) and 1 (end)")
         delay = self.eval(stmt.delay, frame)
-        if not _number(delay):
+        if not is_number(delay):
             raise KrlRuntimeError("TRIGGER ... DELAY needs a time in ms")
         priority = self.int_value(stmt.priority, frame) if stmt.priority is not None else None
         if isinstance(stmt.action, ast.CallStatement) and priority is None:
@@ -663,41 +617,6 @@ def _label_index(body, label: str) -> int | None:
     return None
 
 
-def _number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
-def _compare(op: str, left, right) -> bool:
-    if _number(left) and _number(right):
-        pass
-    elif (
-        isinstance(left, bool)
-        and isinstance(right, bool)
-        or (isinstance(left, EnumValue) and isinstance(right, EnumValue))
-    ):
-        if op not in ("==", "<>"):
-            raise KrlRuntimeError(f"'{op}' cannot compare {type_name_of(left)} values")
-        left, right = (left.name, right.name) if isinstance(left, EnumValue) else (left, right)
-    elif isinstance(left, list) and isinstance(right, (str, list)) or isinstance(left, str):
-        left = string_of(left) if isinstance(left, list) else left
-        right = string_of(right) if isinstance(right, list) else right
-    else:
-        raise KrlRuntimeError(
-            f"'{op}' cannot compare {type_name_of(left)} with {type_name_of(right)}"
-        )
-    if op == "==":
-        return left == right
-    if op == "<>":
-        return left != right
-    if op == "<":
-        return left < right
-    if op == "<=":
-        return left <= right
-    if op == ">":
-        return left > right
-    return left >= right
-
-
 def _names(expr) -> list[ast.Name]:
     return [node for node in ast.walk(expr) if isinstance(node, ast.Name)]
 
@@ -744,4 +663,4 @@ _HANDLERS = {
     ast.Trigger: Interpreter.exec_trigger,
 }
 
-__all__ = ["Frame", "Interpreter", "ItemRef", "ResumeUnwind", "SystemArray", "Wait"]
+__all__ = ["Frame", "Interpreter", "ItemRef", "Resume", "SystemArray", "Wait"]

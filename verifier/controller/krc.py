@@ -15,27 +15,20 @@ from dataclasses import dataclass, field
 
 from krlgen.model.controllers import PROFILES
 from krlgen.model.robot import KR15, RobotModel
-from verifier.controller.interpreter import Frame, Interpreter, ResumeUnwind, Wait
+from verifier.controller.interpreter import Frame, Interpreter, Resume, Wait
 from verifier.controller.interrupts import Firing, Interrupts
 from verifier.controller.kinematics import KinematicsError
 from verifier.controller.motion import MainRun
 from verifier.controller.motion_statements import MotionStatements, Trigger
 from verifier.controller.storage import Program, Ref
 from verifier.controller.system_state import SystemState
-from verifier.controller.values import UNSET, EnumValue, KrlRuntimeError, KrlType, predefined_types
+from verifier.controller.values import UNSET, EnumValue, KrlRuntimeError, KrlType
 from verifier.krl import ast
 from verifier.krl.program_tree import ProgramTree
 
 HOME = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)
 
 __all__ = ["HOME", "Controller", "RunResult"]
-
-
-class ResumeRequest(Exception):
-    """Raised out of a handler's generator: RESUME to the frame that declared the interrupt."""
-
-    def __init__(self, frame: Frame):
-        self.frame = frame
 
 
 @dataclass
@@ -90,8 +83,7 @@ class Controller(SystemState, MotionStatements):
         # (file, line) -> how often its statement ran; None keeps the tick cost unchanged.
         self.lines_run: dict[tuple[str, int], int] | None = {} if coverage else None
         self.tick_hooks: list[Callable[[Controller], None]] = []
-        self._constants = Interpreter(_Types(predefined_types()), self)
-        self.program = Program(tree, self.const_eval)
+        self.program = Program(tree)
         self.interp = Interpreter(self.program, self)
         self.interrupts = Interrupts(self._evaluate_condition, self._latch, self.facts)
         self.main_run = MainRun(model, tuple(axes), tick_s)
@@ -110,21 +102,12 @@ class Controller(SystemState, MotionStatements):
         self.pulses: list[tuple[float, Ref, object]] = []
         self.threads: list[Thread] = []
         self.current: Thread | None = None
-        self.last_statement: tuple[str, int] | None = None
+        self.last_statement: tuple[str, int, int] | None = None  # file, line, column
         self.planned_axes = tuple(axes)
         self._triggers: list[Trigger] = []  # waiting for the next motion block
         self._block_triggers: dict[int, tuple[object, list[Trigger]]] = {}
         self._actions: list[tuple[float, Trigger]] = []  # due at a time of the main run
         self._sys = self._system_cells()
-
-    # ------------------------------------------------------------------ system variables
-
-    def const_eval(self, expr: ast.Expr):
-        """Initial values of data lists: literals, aggregates, signs, enum values."""
-        for node in ast.walk(expr):
-            if isinstance(node, ast.Name):
-                raise KrlRuntimeError(f"{node.name}: a data-list initial value must be a constant")
-        return self._constants.eval(expr, None)
 
     # ------------------------------------------------------------------ interrupts
 
@@ -211,7 +194,7 @@ class Controller(SystemState, MotionStatements):
         if self.main_run.moving:  # RESUME without BRAKE: stop on the path first (an assumption)
             self.main_run.brake(fast=False)
             yield Wait("RESUME", lambda: not self.main_run.moving)
-        raise ResumeRequest(declaring)
+        raise Resume(declaring)
 
     def resumed(self, frame: Frame) -> None:
         """The declaring frame caught the unwinding: drop the motion its callees had planned."""
@@ -223,14 +206,19 @@ class Controller(SystemState, MotionStatements):
             {"t": round(self.time_s, 6), "kind": "resume", "routine": frame.routine.name.upper()}
         )
 
-    def _handle_resume(self, request: ResumeRequest) -> None:
-        declaring = request.frame
+    def _handle_resume(self, resume: Resume) -> None:
+        """End the handler threads above the one the declaring routine runs in, and throw the
+        RESUME into that one."""
+        if resume.thrown:  # it came back out of the interrupted program: nothing caught it
+            raise KrlRuntimeError("RESUME found no routine to return to (please report this)")
+        declaring = resume.frame
         while declaring not in self.threads[-1].frames:
             thread = self.threads.pop()
             self.current = thread
             thread.gen.close()
         holder = self.threads[-1]
-        holder.pending_throw = ResumeUnwind(declaring)
+        resume.thrown = True
+        holder.pending_throw = resume
         holder.wait = None
         self.current = holder
 
@@ -268,9 +256,9 @@ class Controller(SystemState, MotionStatements):
     # ------------------------------------------------------------------ running
 
     def trace(self, frame: Frame, stmt: ast.Statement) -> None:
-        where = (frame.module.file, stmt.line)
-        self.last_statement = where
+        self.last_statement = (frame.module.file, stmt.line, stmt.column)
         if self.lines_run is not None:
+            where = (frame.module.file, stmt.line)
             self.lines_run[where] = self.lines_run.get(where, 0) + 1
         if self.trace_lines is not None:
             self.trace_lines.append(
@@ -302,19 +290,19 @@ class Controller(SystemState, MotionStatements):
                 if last_handler and self.main_run.stopped_on_path:
                     self.main_run.continue_path()
                 continue
-            except ResumeRequest as request:
-                self._handle_resume(request)
+            except Resume as resume:
+                self._handle_resume(resume)
         return False
 
     def _main(self, target, args: tuple):
         root = Frame(target[0], target[1], depth=0)
         self.current.frames.append(root)
-        call = ast.Call(name=target[0].name, args=args, line=target[0].line, column=1)
-        yield from self.interp.call(target, call, root)
+        yield from self.interp.call_with_values(target, args, root)
         yield Wait("END: the last motion", lambda: self.main_run.at_rest)
 
     def run(self, module: str, args: tuple = (), until_s: float = 60.0) -> RunResult:
-        """Run the main routine of `module` until its END, an error, or `until_s`."""
+        """Run the main routine of `module` with the Python values `args` (bool, int, float) as
+        its arguments, until its END, an error, or `until_s` of simulated time."""
         entry = self.program.modules.get(module.upper())
         if entry is None or module.upper() not in entry.routines:
             raise KrlRuntimeError(f"no module {module} in the loaded tree")
@@ -400,13 +388,6 @@ class Controller(SystemState, MotionStatements):
         return changed
 
 
-@dataclass
-class _Types:
-    """What the constant evaluator needs of a program before the program is loaded."""
-
-    types: object
-
-
 def _json(value, t: KrlType, types):
     from verifier.controller.values import string_of
 
@@ -422,6 +403,5 @@ def _json(value, t: KrlType, types):
         return {
             k: _json(v, types.member_type(t.name, k) or KrlType("?"), types)
             for k, v in value.items()
-            if k != "__partial__"
         }
     return value

@@ -11,8 +11,10 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass, field
 
+from verifier.controller.operators import constant_value
 from verifier.controller.values import (
     UNSET,
+    Aggregate,
     KrlRuntimeError,
     KrlType,
     TypeTable,
@@ -48,8 +50,7 @@ def store(current, value, t: KrlType, types: TypeTable, what: str):
             return copy.deepcopy(value)
         raise KrlRuntimeError(f"{what}: only a whole array or a string can be assigned to an array")
     if types.is_struct(t.name) and isinstance(value, dict):
-        partial = value.pop("__partial__", False) if "__partial__" in value else False
-        if partial and isinstance(current, dict):
+        if isinstance(value, Aggregate) and isinstance(current, dict):
             return merge_struct(current, value, t, types, what)
         return merge_struct({}, value, t, types, what, whole=True)
     return convert(value, t, types, what)
@@ -192,16 +193,16 @@ class ModuleData:
     initial: dict[str, object] = field(default_factory=dict)
 
 
-def type_of_decl(type_name: str, dims, const_eval) -> KrlType:
-    sizes = tuple(const_eval(d) for d in dims) if dims else ()
+def type_of_decl(type_name: str, dims) -> KrlType:
+    sizes = tuple(constant_value(d) for d in dims) if dims else ()
     return KrlType(type_name.upper(), sizes)
 
 
 class Program:
-    """A loaded tree: types, modules, globals. Evaluating initial values needs an evaluator for
-    constant expressions, given as `const_eval(expr)`."""
+    """A loaded tree: types, modules, globals, the data lists' initial values (constant
+    expressions, evaluated by verifier.controller.operators before any program runs)."""
 
-    def __init__(self, tree: ProgramTree, const_eval):
+    def __init__(self, tree: ProgramTree):
         self.types = predefined_types()
         self.modules: dict[str, ModuleData] = {}
         self.globals: dict[str, Cell] = {}
@@ -218,7 +219,7 @@ class Program:
             self.modules.setdefault(module.name, module)
             dat = entry.datalist
             if dat is not None:
-                self._load_datalist(module, dat, const_eval)
+                self._load_datalist(module, dat)
 
     def _collect_types(self, tree: ProgramTree) -> None:
         for entry in tree.modules:
@@ -247,25 +248,25 @@ class Program:
                             for mem in decl.members
                         ]
 
-    def _load_datalist(self, module: ModuleData, dat: ast.DataList, const_eval) -> None:
+    def _load_datalist(self, module: ModuleData, dat: ast.DataList) -> None:
         system_list = dat.name.startswith("$")
         for decl in dat.items:
             try:
-                self._load_declaration(module, decl, system_list, const_eval)
+                self._load_declaration(module, decl, system_list)
             except KrlRuntimeError as exc:
                 # Every finding of a data list is placed at its declaration, so the user sees
                 # the .dat's line, not the .src that happens to be started.
                 raise exc.at(module.data_file, decl.line, decl.column) from None
 
-    def _load_declaration(self, module: ModuleData, decl, system_list: bool, const_eval) -> None:
+    def _load_declaration(self, module: ModuleData, decl, system_list: bool) -> None:
         if isinstance(decl, ast.VarDecl):
             for item in decl.items:
-                t = type_of_decl(decl.type_name, item.dims, const_eval)
+                t = type_of_decl(decl.type_name, item.dims)
                 cell = Cell(item.name.upper(), t, default_value(t, self.types))
                 if item.init is not None:
                     try:
                         cell.value = store(
-                            cell.value, const_eval(item.init), t, self.types, item.name
+                            cell.value, constant_value(item.init), t, self.types, item.name
                         )
                     except KrlRuntimeError as exc:
                         raise exc.at(module.data_file, item.line, item.column) from None
@@ -274,7 +275,7 @@ class Program:
                 if system_list or decl.is_global:
                     self.globals.setdefault(cell.name, cell)
         elif isinstance(decl, ast.SignalDecl):
-            signal = self._signal(decl, const_eval)
+            signal = self._signal(decl)
             module.signals[decl.name.upper()] = signal
             if system_list or decl.is_global:
                 self.global_signals.setdefault(signal.name, signal)
@@ -287,12 +288,12 @@ class Program:
         elif isinstance(decl, ast.ExtDecl):
             module.externals[decl.name.upper()] = decl
         elif isinstance(decl, ast.DataInit):
-            self._data_init(module, decl, const_eval)
+            self._data_init(module, decl)
 
-    def _signal(self, decl: ast.SignalDecl, const_eval) -> Signal:
+    def _signal(self, decl: ast.SignalDecl) -> Signal:
         def io(expr) -> tuple[str, int]:
             if isinstance(expr, ast.Index) and isinstance(expr.value, ast.Name) and expr.indices:
-                return expr.value.name.upper(), const_eval(expr.indices[0])
+                return expr.value.name.upper(), constant_value(expr.indices[0])
             raise KrlRuntimeError(f"SIGNAL {decl.name}: only $IN[n] and $OUT[n] are modelled")
 
         array, first = io(decl.start)
@@ -301,7 +302,7 @@ class Program:
             raise KrlRuntimeError(f"SIGNAL {decl.name}: {array} is not modelled, only $IN and $OUT")
         return Signal(decl.name.upper(), array, first, last)
 
-    def _data_init(self, module: ModuleData, decl: ast.DataInit, const_eval) -> None:
+    def _data_init(self, module: ModuleData, decl: ast.DataInit) -> None:
         target = decl.target
         name = target
         while isinstance(name, (ast.Index, ast.Member)):
@@ -314,6 +315,8 @@ class Program:
             if all(i is None for i in target.indices):
                 pass
             else:
-                ref = element(ref, [const_eval(i) for i in target.indices], self.types, cell.name)
-        ref.set(const_eval(decl.value))
+                ref = element(
+                    ref, [constant_value(i) for i in target.indices], self.types, cell.name
+                )
+        ref.set(constant_value(decl.value))
         module.initial[cell.name] = copy.deepcopy(cell.value)

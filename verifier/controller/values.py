@@ -64,6 +64,13 @@ class _Unset:
 UNSET = _Unset()
 
 
+class Aggregate(dict):
+    """A structure value written as an aggregate, `{X 10.0, Y -5.0}`: only the components it
+    names. Stored into a structure that has a value, it changes just those (a partial aggregate);
+    every other structure value (a variable's, a function's result, `a:b`) is a plain dict and
+    replaces the whole structure."""
+
+
 @dataclass(frozen=True)
 class EnumValue:
     """`#NAME`; compared by name (upper case), whatever enum type it belongs to."""

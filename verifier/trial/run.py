@@ -112,7 +112,6 @@ def run_program(
     """Run the main routine of `program` with the other files of its folder loaded; with a
     cell, from its start pose and with its barriers seeing the ideal cable (verifier.cell.ideal_cell)."""
     from verifier.cell.ideal_cell import IdealCell
-    from verifier.krl import ast
 
     folder = [
         p
@@ -129,15 +128,7 @@ def run_program(
         controller.tick_hooks.append(IdealCell(cell))
     for s in stimulus:
         controller.set_input(s.input, s.value, s.at_s)
-    literals = []
-    for value in args:
-        if isinstance(value, bool):
-            literals.append(ast.BoolLiteral(value=value, line=1, column=1))
-        elif isinstance(value, int):
-            literals.append(ast.IntLiteral(value=value, text=str(value), line=1, column=1))
-        else:
-            literals.append(ast.RealLiteral(value=float(value), text=repr(value), line=1, column=1))
-    result = controller.run(program.stem, tuple(literals), until_s)
+    result = controller.run(program.stem, tuple(args), until_s)
     return controller, result
 
 
@@ -145,7 +136,12 @@ def report(controller: Controller, result: RunResult, with_trace: bool) -> dict:
     """The JSON object of `krlgen run --json`."""
     error = None
     if result.error is not None:
-        error = {"message": result.error.text, "file": result.error.file, "line": result.error.line}
+        error = {
+            "message": result.error.text,
+            "file": result.error.file,
+            "line": result.error.line,
+            "column": result.error.column,
+        }
         if result.error.number:
             error["number"] = result.error.number
     out = {

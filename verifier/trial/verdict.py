@@ -107,7 +107,12 @@ def verdict_of(
     picked = code == RES_OK
     error = None
     if result.error is not None:
-        error = {"message": result.error.text, "file": result.error.file, "line": result.error.line}
+        error = {
+            "message": result.error.text,
+            "file": result.error.file,
+            "line": result.error.line,
+            "column": result.error.column,
+        }
         why += f"; the program stopped with an error: {result.error.text}"
     agrees = picked == (outcome != "U") and error is None
     return Verdict(

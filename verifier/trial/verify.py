@@ -16,7 +16,6 @@ from krlgen.generate.render import PROGRAM_DIR
 from krlgen.model.cell import Cell, load_cell
 from krlgen.model.diagnostics import Finding, InputError
 from verifier.controller.krc import Controller
-from verifier.krl import ast
 from verifier.krl.program_tree import KRL_SUFFIXES, ProgramTree, load_tree
 from verifier.trial.verdict import Verdict, verdict_of
 
@@ -140,8 +139,7 @@ def trial(
         velocities = (cell.skill.v_scan, cell.skill.v_feed)
         for fault in faults:
             velocities = fault.call(*velocities)
-        args = tuple(ast.RealLiteral(value=v, text=str(v), line=1, column=1) for v in velocities)
-        result = controller.run(cell.skill.name, args, until_s)
+        result = controller.run(cell.skill.name, tuple(velocities), until_s)
         if recorder is not None:
             recorder.finish(controller, sim)
         grasp = sim.grasp()
