@@ -110,7 +110,7 @@ def test_out_1025_is_a_runtime_error_on_krc1(tmp_path, run_cli):
     prog = write_program(tmp_path, "  $OUT[1025]=TRUE")
     result = run_cli("run", prog)
     assert result.exit_code == 1
-    assert f"{prog}:2: error: Array index inadmissible: $OUT[1025] (1..1024)" in result.stderr
+    assert f"{prog}:2:3: error: Array index inadmissible: $OUT[1025] (1..1024)" in result.stderr
 
 
 def test_out_1025_runs_on_krc2(tmp_path, run_cli):
@@ -123,7 +123,7 @@ def test_flag_1000_is_a_runtime_error_on_krc1(tmp_path, run_cli):
     prog = write_program(tmp_path, "  $FLAG[1000]=TRUE")
     result = run_cli("run", prog)
     assert result.exit_code == 1
-    assert f"{prog}:2: error: Array index inadmissible: $FLAG[1000] (1..999)" in result.stderr
+    assert f"{prog}:2:3: error: Array index inadmissible: $FLAG[1000] (1..999)" in result.stderr
 
 
 def test_flag_1000_runs_on_krc4(tmp_path, run_cli):
@@ -136,7 +136,7 @@ def test_timer_0_is_a_runtime_error_on_krc1(tmp_path, run_cli):
     prog = write_program(tmp_path, "  $TIMER[0]=0")
     result = run_cli("run", prog)
     assert result.exit_code == 1
-    assert f"{prog}:2: error: Array index inadmissible: $TIMER[0] (1..16)" in result.stderr
+    assert f"{prog}:2:3: error: Array index inadmissible: $TIMER[0] (1..16)" in result.stderr
 
 
 def test_signal_beyond_the_outputs_is_a_runtime_error_on_krc1(tmp_path, run_cli):
@@ -144,7 +144,7 @@ def test_signal_beyond_the_outputs_is_a_runtime_error_on_krc1(tmp_path, run_cli)
     prog = write_program(tmp_path, "  VALVE=TRUE", dat=dat)
     result = run_cli("run", prog)
     assert result.exit_code == 1
-    assert f"{prog}:2: error: Array index inadmissible: $OUT[1025] (1..1024)" in result.stderr
+    assert f"{prog}:2:3: error: Array index inadmissible: $OUT[1025] (1..1024)" in result.stderr
 
 
 # ---------------------------------------------------------------- the cell file

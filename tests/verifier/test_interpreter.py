@@ -313,3 +313,21 @@ def test_a_call_in_a_data_list_is_no_constant_and_names_its_line(tmp_path):
         controller_for(tmp_path, {"PROG.src": "DEF PROG()\nEND\n", "PROG.dat": dat})
     assert raised.value.text == "SQRT(...): a data-list initial value must be a constant"
     assert (raised.value.file.endswith("PROG.dat"), raised.value.line) == (True, 3)
+
+
+def test_the_interpreter_reaches_the_controller_only_through_the_machine_protocol(tmp_path):
+    import re
+    from pathlib import Path
+
+    from support.krl_runs import controller_for
+    from verifier.controller import interpreter
+
+    declared = {
+        name
+        for name in dir(interpreter.Machine)
+        if not name.startswith("_") or name in interpreter.Machine.__annotations__
+    } | set(interpreter.Machine.__annotations__)
+    used = set(re.findall(r"\bmachine\.(\w+)", Path(interpreter.__file__).read_text()))
+    assert used <= declared, used - declared
+    controller = controller_for(tmp_path, {"PROG.src": "DEF PROG()\nEND\n"})
+    assert isinstance(controller, interpreter.Machine)

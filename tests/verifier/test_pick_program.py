@@ -97,8 +97,8 @@ def test_b2_never_interrupted_fails_the_grasp_after_every_retry(tmp_path):
 
 def test_the_callers_settings_are_restored(tmp_path):
     controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE))
-    assert controller._sys["$ADVANCE"].value == 3
-    assert controller._sys["$VEL"].value["CP"] == pytest.approx(2.0)
+    assert controller.system.variables["$ADVANCE"].value == 3
+    assert controller.system.variables["$VEL"].value["CP"] == pytest.approx(2.0)
 
 
 def test_latency_compensation_moves_the_measured_middle_back_along_the_motion(tmp_path):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 from verifier.controller.operators import BUILTIN_FUNCTIONS, binary, compare, is_number, unary
 from verifier.controller.storage import CellRef, ItemRef, ModuleData, Ref, element, member, store
@@ -23,6 +24,11 @@ from verifier.controller.values import (
     type_name_of,
 )
 from verifier.krl import ast
+
+if TYPE_CHECKING:
+    from krlgen.model.controllers import ControllerProfile
+    from verifier.controller.interrupts import Interrupts
+    from verifier.controller.storage import Signal
 
 Exec = Generator["Wait", None, None]
 
@@ -75,13 +81,73 @@ class Resume(Exception):
         self.thrown = False  # True once the controller has thrown it into the interrupted program
 
 
-class Interpreter:
-    """Evaluates expressions and executes statements; the controller provides the machine."""
+@runtime_checkable
+class Machine(Protocol):
+    """The seam: everything the interpreter needs of the controller it runs on, and nothing
+    more (verifier.controller.krc.Controller is the one machine). The interpreter evaluates and
+    executes; the machine owns time, I/O, system variables, interrupts and motion."""
 
-    def __init__(self, program, machine):
+    facts: ControllerProfile  # the profile's facts (krlgen.model.controllers)
+    time_s: float  # simulated time now
+    statement_budget: int  # statements per tick before an endless loop is an error
+    max_call_depth: int
+    interrupts: Interrupts
+
+    def trace(self, frame: Frame, stmt: ast.Statement) -> None:
+        """`stmt` is about to run in `frame` (the last statement, coverage, --trace)."""
+
+    def enter(self, frame: Frame) -> None:
+        """A routine activation begins."""
+
+    def leave(self, frame: Frame) -> None:
+        """A routine activation ends (its interrupts go out of scope)."""
+
+    def advance_stop(self, frame: Frame) -> Wait:
+        """What the advance run waits for before a statement that stops it."""
+
+    def stops_advance(self, name: str, frame: Frame) -> bool:
+        """Whether reading or writing `name` in `frame` stops the advance run ($IN, a SIGNAL)."""
+
+    def system_ref(self, name: str) -> Ref | None:
+        """The storage of system variable `name` ($VEL, $IN, $POS_ACT ...), None if unknown."""
+
+    def signal_ref(self, signal: Signal) -> Ref:
+        """The I/O a SIGNAL declaration names."""
+
+    def system_routine(self, name: str) -> Callable | None:
+        """A routine of the controller's system software (BAS, IR_STOPM), None if none."""
+
+    def define_cycflag(self, index: int, expr: ast.Expr, frame: Frame) -> None:
+        """`$CYCFLAG[index]=expr`: evaluated every cycle from now on."""
+
+    def pulse(self, ref: Ref, level, seconds) -> None:
+        """PULSE: `ref` at `level` for `seconds`, then back."""
+
+    def brake(self, mode: str, frame: Frame) -> Exec:
+        """BRAKE or BRAKE F in an interrupt program: stop, wait for standstill."""
+
+    def resume(self, frame: Frame) -> Exec:
+        """RESUME in an interrupt program (raises Resume)."""
+
+    def resumed(self, frame: Frame) -> None:
+        """The declaring routine caught the Resume: drop the motion planned beyond it."""
+
+    def motion(self, stmt: ast.Motion, frame: Frame) -> Exec:
+        """A motion statement: plan it, wait while the motion queue is full."""
+
+    def trigger(
+        self, distance: int, delay_s: float, action: ast.Statement, priority, frame: Frame
+    ) -> None:
+        """TRIGGER WHEN DISTANCE: `action` runs with the next motion block."""
+
+
+class Interpreter:
+    """Evaluates expressions and executes statements on a `Machine`."""
+
+    def __init__(self, program, machine: Machine):
         self.program = program
         self.types = program.types
-        self.machine = machine  # verifier.controller.krc.Controller
+        self.machine = machine
         self.continue_next = False
         self.statements_run = 0
         self._stops: dict[int, bool] = {}
@@ -143,27 +209,23 @@ class Interpreter:
     # ------------------------------------------------------------------ expressions
 
     def eval(self, expr: ast.Expr, frame: Frame):
-        kind = type(expr)
-        if kind is ast.IntLiteral or kind is ast.RealLiteral or kind is ast.BoolLiteral:
-            return expr.value
-        if kind is ast.Name or kind is ast.Index or kind is ast.Member:
-            value = self.ref(expr, frame).get()
-            return value
-        if kind is ast.BinaryOp:
-            return self.binary(expr, frame)
-        if kind is ast.UnaryOp:
-            return self.unary(expr, frame)
-        if kind is ast.StringLiteral:
-            return expr.value
-        if kind is ast.EnumLiteral:
-            return EnumValue(expr.name.upper())
-        if kind is ast.Aggregate:
-            return Aggregate(
-                (item.name.upper(), self.eval(item.value, frame)) for item in expr.items
-            )
-        if kind is ast.Call:
-            return self.call_function(expr, frame)
-        raise KrlRuntimeError(f"{kind.__name__} is not an expression krlgen can evaluate")
+        """The value of an expression, by the evaluator `_EVALUATORS` has for its node type."""
+        evaluate = _EVALUATORS.get(type(expr))
+        if evaluate is None:
+            raise KrlRuntimeError(f"{type(expr).__name__} is not an expression krlgen can evaluate")
+        return evaluate(self, expr, frame)
+
+    def literal(self, expr: ast.Expr, frame: Frame):
+        return expr.value
+
+    def read(self, expr: ast.Expr, frame: Frame):
+        return self.ref(expr, frame).get()
+
+    def enum_value(self, expr: ast.EnumLiteral, frame: Frame) -> EnumValue:
+        return EnumValue(expr.name.upper())
+
+    def aggregate(self, expr: ast.Aggregate, frame: Frame) -> Aggregate:
+        return Aggregate((item.name.upper(), self.eval(item.value, frame)) for item in expr.items)
 
     def unary(self, expr: ast.UnaryOp, frame: Frame):
         return unary(expr.op, self.eval(expr.operand, frame))
@@ -515,7 +577,7 @@ class Interpreter:
         if stmt.reference.upper() != "DISTANCE":
             raise KrlRuntimeError(
                 f"TRIGGER WHEN {stmt.reference.upper()} does not exist on profile "
-                f"{self.machine.profile} (only DISTANCE is modelled)"
+                f"{self.machine.facts.name} (only DISTANCE is modelled)"
             )
         distance = self.int_value(stmt.position, frame)
         if distance not in (0, 1):
@@ -635,6 +697,22 @@ def _text(expr) -> str:
         return f"{_text(expr.value)}.{expr.member.upper()}"
     return "value"
 
+
+# One dispatch table for expressions, one for statements (below): node type -> method.
+_EVALUATORS = {
+    ast.IntLiteral: Interpreter.literal,
+    ast.RealLiteral: Interpreter.literal,
+    ast.BoolLiteral: Interpreter.literal,
+    ast.StringLiteral: Interpreter.literal,
+    ast.Name: Interpreter.read,
+    ast.Index: Interpreter.read,
+    ast.Member: Interpreter.read,
+    ast.BinaryOp: Interpreter.binary,
+    ast.UnaryOp: Interpreter.unary,
+    ast.EnumLiteral: Interpreter.enum_value,
+    ast.Aggregate: Interpreter.aggregate,
+    ast.Call: Interpreter.call_function,
+}
 
 _HANDLERS = {
     ast.Assign: Interpreter.exec_assign,

@@ -20,7 +20,7 @@ from verifier.controller.interrupts import Firing, Interrupts
 from verifier.controller.kinematics import KinematicsError
 from verifier.controller.motion import MainRun
 from verifier.controller.motion_statements import MotionStatements, Trigger
-from verifier.controller.storage import Program, Ref
+from verifier.controller.storage import Program, Ref, Signal
 from verifier.controller.system_state import SystemState
 from verifier.controller.values import UNSET, EnumValue, KrlRuntimeError, KrlType
 from verifier.krl import ast
@@ -55,7 +55,7 @@ class RunResult:
     trace: list[dict]
 
 
-class Controller(SystemState, MotionStatements):
+class Controller(MotionStatements):
     """One robot controller running one program of a tree."""
 
     def __init__(
@@ -87,19 +87,7 @@ class Controller(SystemState, MotionStatements):
         self.interp = Interpreter(self.program, self)
         self.interrupts = Interrupts(self._evaluate_condition, self._latch, self.facts)
         self.main_run = MainRun(model, tuple(axes), tick_s)
-        # Element 0 of each list is unused: KRL counts from 1.
-        facts = self.facts
-        self.inputs_seen = [False] * (facts.inputs + 1)
-        self._changes: dict[int, list[tuple[float, bool]]] = {}
-        self.outputs = [False] * (facts.outputs + 1)
-        self.timers = [0] * (facts.timers + 1)
-        self.timer_stopped = [True] * (facts.timers + 1)
-        self.flags = [False] * (facts.flags + 1)
-        self.cycflags = [False] * (facts.cyclic_flags + 1)
-        self._cycflag_exprs: dict[int, tuple[ast.Expr, Frame]] = {}
-        self.analog_in = [0.0] * (facts.analog_inputs + 1)
-        self.analog_out = [0.0] * (facts.analog_outputs + 1)
-        self.pulses: list[tuple[float, Ref, object]] = []
+        self.system = SystemState(self, self.program, self.facts, model)
         self.threads: list[Thread] = []
         self.current: Thread | None = None
         self.last_statement: tuple[str, int, int] | None = None  # file, line, column
@@ -107,7 +95,38 @@ class Controller(SystemState, MotionStatements):
         self._triggers: list[Trigger] = []  # waiting for the next motion block
         self._block_triggers: dict[int, tuple[object, list[Trigger]]] = {}
         self._actions: list[tuple[float, Trigger]] = []  # due at a time of the main run
-        self._sys = self._system_cells()
+
+    # ------------------------------------------------------------------ I/O, for the cell
+
+    @property
+    def outputs(self) -> list[bool]:
+        """$OUT as the cell sees it (index 1..)."""
+        return self.system.outputs
+
+    def set_input(self, index: int, value: bool, at_s: float | None = None) -> None:
+        """The physical input `index` changes to `value` at `at_s` (default: now)."""
+        self.system.set_input(index, value, at_s)
+
+    def physical_input(self, index: int) -> bool:
+        """The value the input `index` has (or will have) after the changes given so far."""
+        return self.system.physical_input(index)
+
+    # ------------------------------------------------------------------ system state (Machine)
+
+    def system_ref(self, name: str) -> Ref | None:
+        return self.system.system_ref(name)
+
+    def signal_ref(self, signal: Signal) -> Ref:
+        return self.system.signal_ref(signal)
+
+    def stops_advance(self, name: str, frame: Frame) -> bool:
+        return self.system.stops_advance(name, frame)
+
+    def define_cycflag(self, index: int, expr: ast.Expr, frame: Frame) -> None:
+        self.system.define_cycflag(index, expr, frame)
+
+    def pulse(self, ref: Ref, level, seconds) -> None:
+        self.system.pulse(ref, level, seconds)
 
     # ------------------------------------------------------------------ interrupts
 
@@ -116,7 +135,7 @@ class Controller(SystemState, MotionStatements):
 
     def _latch(self, declared) -> Firing:
         axes = tuple(self.main_run.axes)
-        firing = Firing(declared, self.time_s, axes, self._pose_value(axes))
+        firing = Firing(declared, self.time_s, axes, self.system.pose_value(axes))
         self.events.append(
             {"t": round(self.time_s, 6), "kind": "interrupt", "number": declared.number}
         )
@@ -243,13 +262,14 @@ class Controller(SystemState, MotionStatements):
         )
         name = command.name if isinstance(command, EnumValue) else str(command)
         if name == "INITMOV":
-            fresh = Controller._system_cells(self)
+            fresh, _ = self.system.initial_variables()
+            variables = self.system.variables
             for key in ("$VEL", "$ACC", "$APO", "$VEL_AXIS", "$ACC_AXIS", "$ADVANCE", "$ORI_TYPE"):
-                self._sys[key].value = fresh[key].value
+                variables[key].value = fresh[key].value
         elif name == "PTP_PARAMS":
-            self._sys["$VEL_AXIS"].value = [float(value)] * 6
+            self.system.variables["$VEL_AXIS"].value = [float(value)] * 6
         elif name == "CP_PARAMS":
-            self._sys["$VEL"].value["CP"] = 2.0 * float(value) / 100.0
+            self.system.variables["$VEL"].value["CP"] = 2.0 * float(value) / 100.0
         else:
             raise KrlRuntimeError(f"BAS(#{name}) is not modelled by krlgen's controller")
 
@@ -318,8 +338,8 @@ class Controller(SystemState, MotionStatements):
                 # the last cycle), then the controller samples what it sees now.
                 for hook in self.tick_hooks:
                     hook(self)
-                self._sample_inputs()
-                self._update_cycflags()
+                self.system.sample_inputs()
+                self.system.update_cycflags()
                 self._run_due_actions()
                 self.interrupts.detect()
                 if not self._step():
@@ -329,7 +349,8 @@ class Controller(SystemState, MotionStatements):
                 except KinematicsError as exc:
                     raise KrlRuntimeError(exc.message) from None
                 self._collect_motion_events()
-                self._advance_time()
+                self.time_s += self.tick_s
+                self.system.advance(round(self.tick_s * 1000))
                 if self.time_s > until_s + 1e-9:
                     raise KrlRuntimeError(
                         f"still running after {until_s:g} s of simulated time, the time limit"

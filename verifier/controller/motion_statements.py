@@ -33,22 +33,26 @@ class MotionStatements:
     """Planning motion statements into the main run (mixed into Controller)."""
 
     def params(self) -> MotionParams:
-        vel, acc, apo = self._sys["$VEL"].value, self._sys["$ACC"].value, self._sys["$APO"].value
-        base, tool = self._frames()
+        vel, acc, apo = (
+            self.system.variables["$VEL"].value,
+            self.system.variables["$ACC"].value,
+            self.system.variables["$APO"].value,
+        )
+        base, tool = self.system.frames()
         return MotionParams(
             vel_cp=float(vel["CP"]),
             acc_cp=float(acc["CP"]),
             vel_ori=float(vel["ORI1"]),
             acc_ori=float(acc["ORI1"]),
-            vel_axis=tuple(float(v) for v in self._sys["$VEL_AXIS"].value),
-            acc_axis=tuple(float(v) for v in self._sys["$ACC_AXIS"].value),
+            vel_axis=tuple(float(v) for v in self.system.variables["$VEL_AXIS"].value),
+            acc_axis=tuple(float(v) for v in self.system.variables["$ACC_AXIS"].value),
             base=base,
             tool=tool,
             apo_cdis=float(apo["CDIS"]),
             apo_cptp=float(apo["CPTP"]),
             apo_cori=float(apo["CORI"]),
             apo_cvel=float(apo["CVEL"]),
-            ori_type=self._sys["$ORI_TYPE"].value.name,
+            ori_type=self.system.variables["$ORI_TYPE"].value.name,
         )
 
     def motion(self, stmt: ast.Motion, frame: Frame):
@@ -59,7 +63,7 @@ class MotionStatements:
         kind = stmt.kind.upper()
         if kind not in ("PTP", "LIN", "CIRC", "PTP_REL", "LIN_REL", "CIRC_REL"):
             raise KrlRuntimeError(f"{kind} does not exist on profile {self.profile}")
-        advance = self._sys["$ADVANCE"].value
+        advance = self.system.variables["$ADVANCE"].value
         if len(self.main_run.fifo) > advance:
             yield Wait("motion queue full ($ADVANCE)", lambda: len(self.main_run.fifo) <= advance)
         params = self.params()
@@ -112,7 +116,7 @@ class MotionStatements:
                 )
                 axes = tuple(self.main_run.axes)
                 self.interrupts.pending.append(
-                    Firing(declared, self.time_s, axes, self._pose_value(axes))
+                    Firing(declared, self.time_s, axes, self.system.pose_value(axes))
                 )
 
     def _block(

@@ -1,6 +1,7 @@
 """The controller's state a program reads and writes: system variables, I/O, timers, flags.
 
-`SystemState` is the part of `verifier.controller.krc.Controller` behind `$`-names: the motion
+`SystemState` is a part of `verifier.controller.krc.Controller` (which holds one and reads the
+clock, the main run and the running interrupt for it): what stands behind the `$`-names, the motion
 variables as cells, `$IN`/`$OUT` and their timing (a change becomes visible after the input filter
 delay, at the next tick), `$TIMER`, `$TIMER_FLAG`, `$FLAG`, `$CYCFLAG`, `$ANIN`/`$ANOUT`, `PULSE`,
 and the position variables computed from the main run ($POS_ACT, $POS_INT of the running
@@ -11,7 +12,9 @@ from __future__ import annotations
 
 import bisect
 
+from krlgen.model.controllers import ControllerProfile
 from krlgen.model.frames import Frame as KFrame
+from krlgen.model.robot import RobotModel
 from verifier.controller.interpreter import Frame, SystemArray
 from verifier.controller.interrupts import Firing
 from verifier.controller.kinematics import status_turn, tcp_pose
@@ -28,9 +31,34 @@ from verifier.krl import ast
 
 
 class SystemState:
-    """System variables and I/O of a controller (mixed into Controller, which sets the fields)."""
+    """System variables and I/O of one controller, with their state. `controller` gives the
+    simulated time, the main run (positions), the running interrupt ($POS_INT), the event log
+    and the interpreter (cyclic flags)."""
 
-    def _system_cells(self) -> dict[str, Cell]:
+    def __init__(self, controller, program, facts: ControllerProfile, model: RobotModel):
+        self.controller = controller
+        self.program = program
+        self.facts = facts
+        self.model = model
+        # Element 0 of each list is unused: KRL counts from 1.
+        self.inputs_seen = [False] * (facts.inputs + 1)
+        self._changes: dict[int, list[tuple[float, bool]]] = {}
+        self.outputs = [False] * (facts.outputs + 1)
+        self.timers = [0] * (facts.timers + 1)
+        self.timer_stopped = [True] * (facts.timers + 1)
+        self.flags = [False] * (facts.flags + 1)
+        self.cycflags = [False] * (facts.cyclic_flags + 1)
+        self._cycflag_exprs: dict[int, tuple[ast.Expr, Frame]] = {}
+        self.analog_in = [0.0] * (facts.analog_inputs + 1)
+        self.analog_out = [0.0] * (facts.analog_outputs + 1)
+        self.pulses: list[tuple[float, Ref, object]] = []
+        self.variables, self._read_only_cells = self.initial_variables()
+        self._live_refs = self._make_live_refs()
+        self._signal_refs: dict[int, Ref] = {}  # id(Signal) -> its checked reference
+
+    def initial_variables(self) -> tuple[dict[str, Cell], dict[str, Cell]]:
+        """The system variables held as cells, with their values after a cold start: those a
+        program may write, and the read-only ones."""
         types = self.program.types
 
         def cell(name: str, type_name: str, value, dims: tuple[int, ...] = ()) -> Cell:
@@ -54,7 +82,7 @@ class SystemState:
             "$OV_PRO": cell("$OV_PRO", "INT", 100),
             "$NEARPATHTOL": cell("$NEARPATHTOL", "REAL", 200.0),
         }
-        self._read_only_cells = {
+        read_only = {
             "$NULLFRAME": cell("$NULLFRAME", "FRAME", null),
             "$WORLD": cell("$WORLD", "FRAME", null),
             "$ROBROOT": cell("$ROBROOT", "FRAME", null),
@@ -62,16 +90,22 @@ class SystemState:
             "$POWER_FAIL": cell("$POWER_FAIL", "BOOL", False),
             "$MODE_OP": cell("$MODE_OP", "MODE_OP", EnumValue("AUT")),
         }
-        return cells
+        return cells, read_only
 
     def system_ref(self, name: str) -> Ref | None:
-        cell = self._sys.get(name)
+        cell = self.variables.get(name)
         types = self.program.types
         if cell is not None:
             return CellRef(cell, types)
         cell = self._read_only_cells.get(name)
         if cell is not None:
             return ReadOnly(CellRef(cell, types), name)
+        return self._live_refs.get(name)
+
+    def _make_live_refs(self) -> dict[str, Ref]:
+        """The system variables read live from the controller's state: the I/O, timer and flag
+        arrays and the positions. Made once: interrupt conditions read them every tick."""
+        refs: dict[str, Ref] = {}
         arrays = {
             "$IN": ("BOOL", self._input, None),
             "$OUT": ("BOOL", lambda i: self.outputs[i], self._set_output),
@@ -83,54 +117,57 @@ class SystemState:
             "$ANIN": ("REAL", lambda i: self.analog_in[i], None),
             "$ANOUT": ("REAL", lambda i: self.analog_out[i], self._set_analog_out),
         }
-        if name in arrays:
-            type_name, getter, setter = arrays[name]
+        for name, (type_name, getter, setter) in arrays.items():
             size = self.facts.array_size(name)
-            return SystemArray(name, KrlType(type_name, (size,)), getter, setter)
+            refs[name] = SystemArray(name, KrlType(type_name, (size,)), getter, setter)
         positions = {
-            "$POS_ACT": lambda: self._pose_value(self.main_run.axes),
-            "$AXIS_ACT": lambda: _axis_value(self.main_run.axes),
+            "$POS_ACT": lambda: self.pose_value(self.controller.main_run.axes),
+            "$AXIS_ACT": lambda: _axis_value(self.controller.main_run.axes),
             "$POS_INT": lambda: self._firing().pose,
             "$AXIS_INT": lambda: _axis_value(self._firing().axes),
-            "$POS_RET": lambda: self._pose_value(self._ret_axes()),
+            "$POS_RET": lambda: self.pose_value(self._ret_axes()),
             "$AXIS_RET": lambda: _axis_value(self._ret_axes()),
         }
-        if name in positions:
+        for name, value in positions.items():
             type_name = "E6POS" if name.startswith("$POS") else "E6AXIS"
-            return ReadOnly(_Computed(positions[name], KrlType(type_name)), name)
-        return None
+            refs[name] = ReadOnly(_Computed(value, KrlType(type_name)), name)
+        return refs
 
     def _firing(self) -> Firing:
-        thread = self.current
+        thread = self.controller.current
         if thread is None or thread.firing is None:
             raise KrlRuntimeError("$POS_INT value invalid: only an interrupt program has it", 1422)
         return thread.firing
 
     def _ret_axes(self) -> tuple[float, ...]:
-        axes = self.main_run.axis_ret
+        axes = self.controller.main_run.axis_ret
         if axes is None:
             raise KrlRuntimeError("$POS_RET value invalid: the robot has not left its path", 1422)
         return tuple(axes)
 
-    def _pose_value(self, axes) -> dict:
-        base, tool = self._frames()
+    def pose_value(self, axes) -> dict:
+        base, tool = self.frames()
         pose = tcp_pose(self.model, axes, base, tool)
         value = frame_value(pose)
         value["S"], value["T"] = status_turn(self.model, axes)
         value.update({f"E{i}": 0.0 for i in range(1, 7)})
         return value
 
-    def _frames(self) -> tuple[KFrame, KFrame]:
-        return frame_of(self._sys["$BASE"].value), frame_of(self._sys["$TOOL"].value)
+    def frames(self) -> tuple[KFrame, KFrame]:
+        return frame_of(self.variables["$BASE"].value), frame_of(self.variables["$TOOL"].value)
 
     def signal_ref(self, signal: Signal) -> Ref:
-        size = self.facts.array_size(signal.array)
-        for index in (signal.first, signal.last):
-            if not 1 <= index <= size:
-                raise KrlRuntimeError(
-                    f"Array index inadmissible: {signal.array}[{index}] (1..{size})", 1409
-                )
-        return _SignalRef(self, signal)
+        """The I/O a SIGNAL names; its numbers are checked against the profile on first use."""
+        ref = self._signal_refs.get(id(signal))
+        if ref is None:
+            size = self.facts.array_size(signal.array)
+            for index in (signal.first, signal.last):
+                if not 1 <= index <= size:
+                    raise KrlRuntimeError(
+                        f"Array index inadmissible: {signal.array}[{index}] (1..{size})", 1409
+                    )
+            ref = self._signal_refs[id(signal)] = _SignalRef(self, signal)
+        return ref
 
     def stops_advance(self, name: str, frame: Frame) -> bool:
         key = name.upper()
@@ -146,15 +183,19 @@ class SystemState:
     def set_input(self, index: int, value: bool, at_s: float | None = None) -> None:
         """The physical input `index` changes to `value` at `at_s` (default: now)."""
         if not 1 <= index <= self.facts.inputs:
-            raise KrlRuntimeError(f"$IN[{index}] does not exist on profile {self.profile}")
+            raise KrlRuntimeError(f"$IN[{index}] does not exist on profile {self.facts.name}")
         if index > self.facts.wired_inputs:
             raise KrlRuntimeError(
-                f"$IN[{index}] is the controller's own input on profile {self.profile}, not one "
+                f"$IN[{index}] is the controller's own input on profile {self.facts.name}, not one "
                 f"a device can drive (1..{self.facts.wired_inputs})"
             )
         changes = self._changes.setdefault(index, [])
         bisect.insort(
-            changes, ((self.time_s if at_s is None else at_s) + self.input_delay_s, bool(value))
+            changes,
+            (
+                (self.controller.time_s if at_s is None else at_s) + self.controller.input_delay_s,
+                bool(value),
+            ),
         )
 
     def physical_input(self, index: int) -> bool:
@@ -165,15 +206,15 @@ class SystemState:
     def _input(self, index: int) -> bool:
         return self.inputs_seen[index]
 
-    def _sample_inputs(self) -> None:
+    def sample_inputs(self) -> None:
         for index, changes in self._changes.items():
-            while changes and changes[0][0] <= self.time_s + 1e-12:
+            while changes and changes[0][0] <= self.controller.time_s + 1e-12:
                 _, value = changes.pop(0)
                 if self.inputs_seen[index] != value:
                     self.inputs_seen[index] = value
-                    self.events.append(
+                    self.controller.events.append(
                         {
-                            "t": round(self.time_s, 6),
+                            "t": round(self.controller.time_s, 6),
                             "kind": "input",
                             "index": index,
                             "value": value,
@@ -185,8 +226,13 @@ class SystemState:
             raise KrlRuntimeError(f"$OUT[{index}] takes a BOOL")
         if self.outputs[index] != value:
             self.outputs[index] = value
-            self.events.append(
-                {"t": round(self.time_s, 6), "kind": "output", "index": index, "value": value}
+            self.controller.events.append(
+                {
+                    "t": round(self.controller.time_s, 6),
+                    "kind": "output",
+                    "index": index,
+                    "value": value,
+                }
             )
 
     def _set_timer(self, index: int, value) -> None:
@@ -207,26 +253,25 @@ class SystemState:
         if not 1 <= index <= self.facts.cyclic_flags:
             raise KrlRuntimeError(f"Array index inadmissible: $CYCFLAG[{index}]", 1409)
         self._cycflag_exprs[index] = (expr, frame)
-        self._update_cycflags()
+        self.update_cycflags()
 
-    def _update_cycflags(self) -> None:
+    def update_cycflags(self) -> None:
         for index, (expr, frame) in self._cycflag_exprs.items():
-            value = self.interp.eval(expr, frame)
+            value = self.controller.interp.eval(expr, frame)
             if not isinstance(value, bool):
                 raise KrlRuntimeError(f"$CYCFLAG[{index}] needs a BOOL expression")
             self.cycflags[index] = value
 
     def pulse(self, ref: Ref, level, seconds) -> None:
         ref.set(level)
-        self.pulses.append((self.time_s + float(seconds), ref, not level))
+        self.pulses.append((self.controller.time_s + float(seconds), ref, not level))
 
-    def _advance_time(self) -> None:
-        self.time_s += self.tick_s
-        step_ms = round(self.tick_s * 1000)
+    def advance(self, step_ms: int) -> None:
+        """One tick has passed (the controller's clock is on already): timers, due pulses."""
         for i in range(1, len(self.timers)):
             if not self.timer_stopped[i]:
                 self.timers[i] += step_ms
-        for due in [p for p in self.pulses if p[0] <= self.time_s + 1e-9]:
+        for due in [p for p in self.pulses if p[0] <= self.controller.time_s + 1e-9]:
             self.pulses.remove(due)
             due[1].set(due[2])
 
