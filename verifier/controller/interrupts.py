@@ -25,7 +25,7 @@ from verifier.krl import ast
 @dataclass(eq=False)
 class Declared:
     number: int
-    condition: ast.Expr
+    condition: ast.Expr | None  # None: a TRIGGER's subprogram call, fired once without one
     handler: ast.Call
     frame: object  # the declaring interpreter Frame
     is_global: bool

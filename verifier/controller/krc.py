@@ -19,7 +19,7 @@ from verifier.controller.interpreter import Frame, Interpreter, Resume, Wait
 from verifier.controller.interrupts import Firing, Interrupts
 from verifier.controller.kinematics import KinematicsError
 from verifier.controller.motion import MainRun
-from verifier.controller.motion_statements import MotionStatements, Trigger
+from verifier.controller.motion_statements import MotionStatements
 from verifier.controller.storage import Program, Ref, Signal
 from verifier.controller.system_state import SystemState
 from verifier.controller.values import UNSET, EnumValue, KrlRuntimeError, KrlType
@@ -55,7 +55,7 @@ class RunResult:
     trace: list[dict]
 
 
-class Controller(MotionStatements):
+class Controller:
     """One robot controller running one program of a tree."""
 
     def __init__(
@@ -91,10 +91,7 @@ class Controller(MotionStatements):
         self.threads: list[Thread] = []
         self.current: Thread | None = None
         self.last_statement: tuple[str, int, int] | None = None  # file, line, column
-        self.planned_axes = tuple(axes)
-        self._triggers: list[Trigger] = []  # waiting for the next motion block
-        self._block_triggers: dict[int, tuple[object, list[Trigger]]] = {}
-        self._actions: list[tuple[float, Trigger]] = []  # due at a time of the main run
+        self.motions = MotionStatements(self, tuple(axes))
 
     # ------------------------------------------------------------------ I/O, for the cell
 
@@ -127,6 +124,16 @@ class Controller(MotionStatements):
 
     def pulse(self, ref: Ref, level, seconds) -> None:
         self.system.pulse(ref, level, seconds)
+
+    # ------------------------------------------------------------------ motion (Machine)
+
+    def motion(self, stmt: ast.Motion, frame: Frame):
+        return self.motions.motion(stmt, frame)
+
+    def trigger(
+        self, distance: int, delay_s: float, action: ast.Statement, priority, frame: Frame
+    ) -> None:
+        self.motions.trigger(distance, delay_s, action, priority, frame)
 
     # ------------------------------------------------------------------ interrupts
 
@@ -220,7 +227,7 @@ class Controller(MotionStatements):
         self.main_run.discard(
             lambda b: b.tag is not None and b.tag[0].alive and b.tag[0].depth <= frame.depth
         )
-        self.planned_axes = tuple(self.main_run.axes)
+        self.motions.planned_axes = tuple(self.main_run.axes)
         self.events.append(
             {"t": round(self.time_s, 6), "kind": "resume", "routine": frame.routine.name.upper()}
         )
@@ -340,7 +347,7 @@ class Controller(MotionStatements):
                     hook(self)
                 self.system.sample_inputs()
                 self.system.update_cycflags()
-                self._run_due_actions()
+                self.motions.run_due_actions()
                 self.interrupts.detect()
                 if not self._step():
                     break
@@ -385,7 +392,7 @@ class Controller(MotionStatements):
 
     def _collect_motion_events(self) -> None:
         for time_s, kind, block in self.main_run.events:
-            self._schedule_triggers(time_s, kind, block)
+            self.motions.schedule_triggers(time_s, kind, block)
             tag = block.tag or (None, 0, "")
             self.events.append(
                 {"t": round(time_s, 6), "kind": kind, "file": tag[2], "line": tag[1]}

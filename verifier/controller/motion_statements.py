@@ -1,8 +1,8 @@
 """Motion statements as the advance run plans them: targets, REL forms, the parameters snapshot,
 the motion queue by $ADVANCE, and TRIGGER WHEN DISTANCE actions on the next block.
 
-`MotionStatements` is mixed into `verifier.controller.krc.Controller`; the main run
-(`verifier.controller.motion.MainRun`) executes the blocks.
+`MotionStatements` is a part of `verifier.controller.krc.Controller` (which holds one); the main
+run (`verifier.controller.motion.MainRun`) executes the blocks.
 """
 
 from __future__ import annotations
@@ -30,47 +30,59 @@ class Trigger:
 
 
 class MotionStatements:
-    """Planning motion statements into the main run (mixed into Controller)."""
+    """Planning motion statements into the main run, with what is planned but not yet run: the
+    axes the last planned block ends at, and the TRIGGER actions. `controller` gives the main
+    run, the system variables ($VEL, $BASE ...), the interpreter, the clock and the interrupts."""
+
+    def __init__(self, controller, axes: tuple[float, ...]):
+        self.controller = controller
+        self.planned_axes = tuple(axes)
+        self._triggers: list[Trigger] = []  # waiting for the next motion block
+        self._block_triggers: dict[int, tuple[object, list[Trigger]]] = {}
+        self._actions: list[tuple[float, Trigger]] = []  # due at a time of the main run
 
     def params(self) -> MotionParams:
         vel, acc, apo = (
-            self.system.variables["$VEL"].value,
-            self.system.variables["$ACC"].value,
-            self.system.variables["$APO"].value,
+            self.controller.system.variables["$VEL"].value,
+            self.controller.system.variables["$ACC"].value,
+            self.controller.system.variables["$APO"].value,
         )
-        base, tool = self.system.frames()
+        base, tool = self.controller.system.frames()
         return MotionParams(
             vel_cp=float(vel["CP"]),
             acc_cp=float(acc["CP"]),
             vel_ori=float(vel["ORI1"]),
             acc_ori=float(acc["ORI1"]),
-            vel_axis=tuple(float(v) for v in self.system.variables["$VEL_AXIS"].value),
-            acc_axis=tuple(float(v) for v in self.system.variables["$ACC_AXIS"].value),
+            vel_axis=tuple(float(v) for v in self.controller.system.variables["$VEL_AXIS"].value),
+            acc_axis=tuple(float(v) for v in self.controller.system.variables["$ACC_AXIS"].value),
             base=base,
             tool=tool,
             apo_cdis=float(apo["CDIS"]),
             apo_cptp=float(apo["CPTP"]),
             apo_cori=float(apo["CORI"]),
             apo_cvel=float(apo["CVEL"]),
-            ori_type=self.system.variables["$ORI_TYPE"].value.name,
+            ori_type=self.controller.system.variables["$ORI_TYPE"].value.name,
         )
 
     def motion(self, stmt: ast.Motion, frame: Frame):
-        if self.current.firing is not None:
+        if self.controller.current.firing is not None:
             raise KrlRuntimeError(
                 "a motion inside an interrupt handler is not modelled by krlgen's controller"
             )
         kind = stmt.kind.upper()
         if kind not in ("PTP", "LIN", "CIRC", "PTP_REL", "LIN_REL", "CIRC_REL"):
-            raise KrlRuntimeError(f"{kind} does not exist on profile {self.profile}")
-        advance = self.system.variables["$ADVANCE"].value
-        if len(self.main_run.fifo) > advance:
-            yield Wait("motion queue full ($ADVANCE)", lambda: len(self.main_run.fifo) <= advance)
+            raise KrlRuntimeError(f"{kind} does not exist on profile {self.controller.facts.name}")
+        advance = self.controller.system.variables["$ADVANCE"].value
+        if len(self.controller.main_run.fifo) > advance:
+            yield Wait(
+                "motion queue full ($ADVANCE)",
+                lambda: len(self.controller.main_run.fifo) <= advance,
+            )
         params = self.params()
-        values = [self.interp.eval(t, frame) for t in stmt.targets]
+        values = [self.controller.interp.eval(t, frame) for t in stmt.targets]
         block = self._block(kind, values, stmt, frame, params)
         try:
-            self.main_run.plan(block)
+            self.controller.main_run.plan(block)
         except KinematicsError as exc:
             raise KrlRuntimeError(exc.message) from None
         if self._triggers:
@@ -86,37 +98,38 @@ class MotionStatements:
             raise KrlRuntimeError("TRIGGER WHEN DISTANCE=0 needs DELAY >= 0")
         self._triggers.append(Trigger(distance, delay_s, action, priority, frame))
 
-    def _schedule_triggers(self, time_s: float, kind: str, block) -> None:
+    def schedule_triggers(self, time_s: float, kind: str, block) -> None:
         entry = self._block_triggers.get(id(block))
         if entry is None or entry[0] is not block or kind != "motion_start":
             return
-        duration = self.main_run.duration(block) or 0.0
+        duration = self.controller.main_run.duration(block) or 0.0
         for trig in entry[1]:
             due = time_s + trig.delay_s + (duration if trig.distance == 1 else 0.0)
             self._actions.append((max(due, time_s), trig))
         del self._block_triggers[id(block)]
 
-    def _run_due_actions(self) -> None:
-        due = [a for a in self._actions if a[0] <= self.time_s + 1e-9]
+    def run_due_actions(self) -> None:
+        due = [a for a in self._actions if a[0] <= self.controller.time_s + 1e-9]
         for entry in sorted(due, key=lambda a: a[0]):
             self._actions.remove(entry)
             trig = entry[1]
-            self.events.append(
-                {"t": round(self.time_s, 6), "kind": "trigger", "line": trig.action.line}
+            self.controller.events.append(
+                {"t": round(self.controller.time_s, 6), "kind": "trigger", "line": trig.action.line}
             )
             if isinstance(trig.action, ast.Assign):
-                self.interp.exec_assign(trig.action, trig.frame)
+                self.controller.interp.exec_assign(trig.action, trig.frame)
             else:
                 declared = Declared(
-                    trig.priority,
-                    ast.BoolLiteral(value=True, line=0, column=0),
-                    trig.action.call,
-                    trig.frame,
-                    is_global=True,
+                    trig.priority, None, trig.action.call, trig.frame, is_global=True
                 )
-                axes = tuple(self.main_run.axes)
-                self.interrupts.pending.append(
-                    Firing(declared, self.time_s, axes, self.system.pose_value(axes))
+                axes = tuple(self.controller.main_run.axes)
+                self.controller.interrupts.pending.append(
+                    Firing(
+                        declared,
+                        self.controller.time_s,
+                        axes,
+                        self.controller.system.pose_value(axes),
+                    )
                 )
 
     def _block(
@@ -135,7 +148,7 @@ class MotionStatements:
                     target[i] = target[i] + float(v) if relative else float(v)
             self.planned_axes = tuple(target)
             return MotionBlock("PTP", tuple(target), params, approximation=approximation, tag=tag)
-        start = tcp_pose(self.model, start_axes, params.base, params.tool)
+        start = tcp_pose(self.controller.model, start_axes, params.base, params.tool)
         poses = [self._cartesian(v, start, relative, stmt.frame) for v in values]
         target = poses[-1]
         status = values[-1].get("S") if base_kind == "PTP" else None
@@ -145,7 +158,7 @@ class MotionStatements:
         try:
             self.planned_axes = tuple(
                 solve(
-                    self.model,
+                    self.controller.model,
                     target,
                     params.base,
                     params.tool,
