@@ -331,3 +331,20 @@ def test_the_interpreter_reaches_the_controller_only_through_the_machine_protoco
     assert used <= declared, used - declared
     controller = controller_for(tmp_path, {"PROG.src": "DEF PROG()\nEND\n"})
     assert isinstance(controller, interpreter.Machine)
+
+
+def test_each_name_of_the_program_is_resolved_once_not_on_every_read(tmp_path, monkeypatch):
+    from verifier.controller.interpreter import Interpreter
+
+    resolved = []
+    real = Interpreter.resolve
+    monkeypatch.setattr(
+        Interpreter,
+        "resolve",
+        lambda self, name, frame: resolved.append(name) or real(self, name, frame),
+    )
+    c = ok(tmp_path, "  FOR I=1 TO 50\n    N=N+I\n  ENDFOR\n", decls="  DECL INT I\n")
+    assert data(c, "N") == 1275
+    # N twice and I once in the body, once each however often the loop ran (FOR's own variable
+    # is looked up by the FOR statement, once per run of it)
+    assert sorted(resolved) == ["I", "I", "N", "N"]

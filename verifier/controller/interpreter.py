@@ -141,6 +141,13 @@ class Machine(Protocol):
         """TRIGGER WHEN DISTANCE: `action` runs with the next motion block."""
 
 
+@dataclass(frozen=True, slots=True)
+class _Local:
+    """A name bound to a parameter or local of the routine: a cell of the running activation."""
+
+    key: str
+
+
 class Interpreter:
     """Evaluates expressions and executes statements on a `Machine`."""
 
@@ -151,15 +158,27 @@ class Interpreter:
         self.continue_next = False
         self.statements_run = 0
         self._stops: dict[int, bool] = {}
+        # id(ast.Name) -> what it stands for (the nodes live as long as the program)
+        self._bindings: dict[int, Ref | _Local] = {}
         self._stop_types = ast.statement_types(machine.facts.advance_stop_statements)
 
     # ------------------------------------------------------------------ names
 
     def lookup(self, name: str, frame: Frame) -> Ref:
+        """The storage `name` stands for in `frame`."""
+        binding = self.resolve(name, frame)
+        if type(binding) is _Local:
+            return self._local(binding, frame)
+        return binding
+
+    def resolve(self, name: str, frame: Frame) -> Ref | _Local:
+        """What `name` stands for in `frame`'s routine, in KRL's order: a parameter or local of
+        the routine, the module's data list, a SIGNAL, an IMPORT, a GLOBAL of the tree, a system
+        variable. Only a local differs from one activation to the next; everything else is the
+        same storage on every read, so `ref` resolves each name of the program once."""
         key = name.upper()
-        cell = frame.cells.get(key)
-        if cell is not None:
-            return cell if isinstance(cell, Ref) else CellRef(cell, self.types)
+        if key in frame.cells:
+            return _Local(key)
         module = frame.module
         cell = module.cells.get(key)
         if cell is not None:
@@ -183,10 +202,19 @@ class Interpreter:
             return ref
         raise KrlRuntimeError(f"{name} is not declared")
 
+    def _local(self, binding: _Local, frame: Frame) -> Ref:
+        cell = frame.cells[binding.key]
+        return cell if isinstance(cell, Ref) else CellRef(cell, self.types)
+
     def ref(self, expr: ast.Expr, frame: Frame) -> Ref:
         """The storage an lvalue expression names."""
-        if isinstance(expr, ast.Name):
-            return self.lookup(expr.name, frame)
+        if type(expr) is ast.Name:
+            binding = self._bindings.get(id(expr))
+            if binding is None:
+                binding = self._bindings[id(expr)] = self.resolve(expr.name, frame)
+            if type(binding) is _Local:
+                return self._local(binding, frame)
+            return binding
         if isinstance(expr, ast.Index):
             base = self.ref(expr.value, frame)
             if all(i is None for i in expr.indices):
