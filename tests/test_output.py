@@ -39,7 +39,7 @@ def test_build_writes_the_controller_tree_and_a_manifest(tmp_path, run_cli):
 
 def test_rebuilding_an_unchanged_cell_leaves_the_files_alone(tmp_path, run_cli):
     out = tmp_path / "KRC"
-    run_cli("build", CELL, "-o", out)
+    assert run_cli("build", CELL, "-o", out).exit_code == 0
     before = (out / SRC).stat().st_mtime_ns
     result = run_cli("build", CELL, "-o", out)
     assert result.exit_code == 0
@@ -49,7 +49,7 @@ def test_rebuilding_an_unchanged_cell_leaves_the_files_alone(tmp_path, run_cli):
 
 def test_a_file_edited_since_the_build_is_not_overwritten(tmp_path, run_cli):
     out = tmp_path / "KRC"
-    run_cli("build", CELL, "-o", out)
+    assert run_cli("build", CELL, "-o", out).exit_code == 0
     edited = (out / SRC).read_bytes() + b";changed on the controller\r\n"
     (out / SRC).write_bytes(edited)
     manifest_before = (out / MANIFEST).read_bytes()
@@ -66,7 +66,7 @@ def test_a_file_edited_since_the_build_is_not_overwritten(tmp_path, run_cli):
 
 def test_force_overwrites_and_keeps_the_edited_file_as_a_backup(tmp_path, run_cli):
     out = tmp_path / "KRC"
-    run_cli("build", CELL, "-o", out)
+    assert run_cli("build", CELL, "-o", out).exit_code == 0
     edited = (out / SRC).read_bytes() + b";changed on the controller\r\n"
     (out / SRC).write_bytes(edited)
     result = run_cli("build", CELL, "-o", out, "--force")
@@ -100,7 +100,7 @@ def test_other_files_in_the_tree_are_kept(tmp_path, run_cli):
 
 def test_files_an_earlier_build_wrote_are_reported_not_deleted(tmp_path, run_cli):
     out = tmp_path / "KRC"
-    run_cli("build", CELL, "-o", out)
+    assert run_cli("build", CELL, "-o", out).exit_code == 0
     renamed = CELL.read_text().replace("name: PICK_DLO", "name: PICK_A")
     (tmp_path / "renamed.yaml").write_text(renamed)
     result = run_cli("build", tmp_path / "renamed.yaml", "-o", out)

@@ -102,7 +102,8 @@ def test_a_crashing_trial_is_reported_with_its_seed_and_the_sweep_goes_on(built,
 
 
 def test_report_holds_every_trial(built, run_cli, tmp_path):
-    run_cli("verify", built, "--trials", "2", "--jobs", "1", "--report", tmp_path / "r")
+    result = run_cli("verify", built, "--trials", "2", "--jobs", "1", "--report", tmp_path / "r")
+    assert result.exit_code == 0, result.output  # no trial crashed or failed silently
     rows = json.loads((tmp_path / "r" / "trials.json").read_text())
     assert [r["trial"] for r in rows] == [0, 1]
     assert (tmp_path / "r" / "trials.csv").read_text().count("\n") == 3
@@ -111,7 +112,7 @@ def test_report_holds_every_trial(built, run_cli, tmp_path):
 def test_sweep_report_draws_the_outcome_bars_and_error_histograms(built, run_cli, tmp_path):
     import matplotlib.image
 
-    run_cli(
+    result = run_cli(
         "verify",
         built,
         "--trials",
@@ -123,6 +124,7 @@ def test_sweep_report_draws_the_outcome_bars_and_error_histograms(built, run_cli
         "--report",
         tmp_path / "r",
     )
+    assert result.exit_code == 0, result.output
     for name in ("outcomes.png", "errors.png"):
         image = matplotlib.image.imread(tmp_path / "r" / name)
         assert image.shape[0] > 300 and image.shape[1] > 400

@@ -41,9 +41,10 @@ def test_human_output_names_the_outcome_and_the_steps(built, run_cli):
 
 
 def test_report_folder_gets_the_verdict_and_the_events(built, run_cli, tmp_path):
-    run_cli("verify", built, "--report", tmp_path / "report")
+    result = run_cli("verify", built, "--report", tmp_path / "report")
+    assert result.exit_code == 0, result.output  # seed 0 of the sample cell picks the cable
     verdict = json.loads((tmp_path / "report" / "verdict.json").read_text())
-    assert verdict["outcome"] in ("S", "f", "U")
+    assert verdict["outcome"] == "S" and verdict["program_result"] == 1
     assert (tmp_path / "report" / "events.csv").read_text().startswith("t_s,kind,detail\n")
 
 
