@@ -15,20 +15,9 @@ from hypothesis import HealthCheck, settings
 
 FUZZ_FACTOR = int(os.environ.get("KRLGEN_FUZZ", "0") or 0)
 
-settings.register_profile(
-    "repeatable",
-    derandomize=True,
-    deadline=None,
-    print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-settings.register_profile(
-    "fuzz",
-    derandomize=False,
-    deadline=None,
-    print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
+COMMON = {"deadline": None, "print_blob": True, "suppress_health_check": [HealthCheck.too_slow]}
+settings.register_profile("repeatable", derandomize=True, **COMMON)
+settings.register_profile("fuzz", derandomize=False, **COMMON)
 settings.load_profile("fuzz" if FUZZ_FACTOR else "repeatable")
 
 

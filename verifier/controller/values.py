@@ -38,6 +38,10 @@ class KrlRuntimeError(ControllerError):
             self.file, self.line, self.column = file, line, column
         return self
 
+    def as_json(self) -> dict:
+        """The error as the JSON of `krlgen run` and `krlgen verify` gives it."""
+        return {"message": self.text, "file": self.file, "line": self.line, "column": self.column}
+
     @property
     def where(self) -> str:
         """`file:line:column`, `file:line` or `file`, as far as the place is known."""

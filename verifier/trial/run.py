@@ -136,12 +136,7 @@ def report(controller: Controller, result: RunResult, with_trace: bool) -> dict:
     """The JSON object of `krlgen run --json`."""
     error = None
     if result.error is not None:
-        error = {
-            "message": result.error.text,
-            "file": result.error.file,
-            "line": result.error.line,
-            "column": result.error.column,
-        }
+        error = result.error.as_json()
         if result.error.number:
             error["number"] = result.error.number
     out = {

@@ -107,12 +107,7 @@ def verdict_of(
     picked = code == RES_OK
     error = None
     if result.error is not None:
-        error = {
-            "message": result.error.text,
-            "file": result.error.file,
-            "line": result.error.line,
-            "column": result.error.column,
-        }
+        error = result.error.as_json()
         why += f"; the program stopped with an error: {result.error.text}"
     agrees = picked == (outcome != "U") and error is None
     return Verdict(
