@@ -42,6 +42,11 @@ Deg = quantity(ANGLE, ge=-360, le=360)
 Count = Annotated[int, Field(ge=0, le=20)]
 
 
+# The controllers and profiles a cell may name: those of the controller table.
+CONTROLLERS = tuple(p.controller for p in PROFILES.values())
+PROFILE_NAMES = tuple(PROFILES)
+
+
 class Section(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
 
@@ -75,8 +80,8 @@ class Tolerance(Section):
 
 class Robot(Section):
     model: Literal["KR 15"] = "KR 15"
-    controller: Literal["KR C1", "KR C2", "KR C4"] = "KR C1"
-    kss_profile: Literal["krc1", "krc2", "krc4"] = "krc1"
+    controller: Literal[CONTROLLERS] = "KR C1"  # type: ignore[valid-type]
+    kss_profile: Literal[PROFILE_NAMES] = "krc1"  # type: ignore[valid-type]
     base: FrameSpec
     tool: FrameSpec
 
@@ -227,7 +232,7 @@ class Simulation(Section):
 
     b1: ReflexModel = ReflexModel()
     b2: OneWayModel = OneWayModel()
-    input_delay: quantity(TIME, ge=0, le=0.05) = 0.002
+    input_delay: quantity(TIME, ge=0, le=0.05) = PROFILES["krc1"].input_filter_s
     jaw_friction: quantity(DIMENSIONLESS, gt=0, le=5) = 1.2
     cable_links: Annotated[int, Field(ge=4, le=30)] = 20
 

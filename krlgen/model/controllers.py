@@ -117,6 +117,13 @@ class ControllerProfile:
     name_max: int = 24  # identifiers [S18][S3], every generation
     # Call nesting: KSS 8 keeps 20 levels of $PRO_IP_EXT [S3], [I] for the others.
     call_depth_max: int = 20
+    # The interpolation cycle (IPO): 12 ms on the KR C1, as the paper states; the later
+    # generations keep 12 ms for the program's interpolation [M].
+    ipo_tick_s: float = 0.012
+    # The digital inputs' filter before the controller samples them: the paper's 14 ms
+    # interrupt-detection uncertainty of the KR C1 read as this plus one 12 ms cycle [I]. The cell
+    # file's simulation.input_delay overrides it for the physical cell (an uncertainty, 0..50 ms).
+    input_filter_s: float = 0.002
     advance_stop_statements: frozenset[str] = ADVANCE_STOP_STATEMENTS
     advance_stop_variables: frozenset[str] = ADVANCE_STOP_VARIABLES
 

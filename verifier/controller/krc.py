@@ -64,8 +64,8 @@ class Controller:
         model: RobotModel = KR15,
         profile: str = "krc1",
         axes: tuple[float, ...] = HOME,
-        tick_s: float = 0.012,
-        input_delay_s: float = 0.002,
+        tick_s: float | None = None,
+        input_delay_s: float | None = None,
         statement_budget: int = 100_000,
         trace: bool = False,
         coverage: bool = False,
@@ -73,8 +73,9 @@ class Controller:
         self.model = model
         self.profile = profile
         self.facts = PROFILES[profile]
-        self.tick_s = tick_s
-        self.input_delay_s = input_delay_s
+        # The profile's cycle and input filter, unless a test or the cell file says otherwise.
+        self.tick_s = self.facts.ipo_tick_s if tick_s is None else tick_s
+        self.input_delay_s = self.facts.input_filter_s if input_delay_s is None else input_delay_s
         self.statement_budget = statement_budget
         self.max_call_depth = self.facts.call_depth_max
         self.time_s = 0.0
@@ -86,7 +87,7 @@ class Controller:
         self.program = Program(tree)
         self.interp = Interpreter(self.program, self)
         self.interrupts = Interrupts(self._evaluate_condition, self._latch, self.facts)
-        self.main_run = MainRun(model, tuple(axes), tick_s)
+        self.main_run = MainRun(model, tuple(axes), self.tick_s)
         self.system = SystemState(self, self.program, self.facts, model)
         self.threads: list[Thread] = []
         self.current: Thread | None = None

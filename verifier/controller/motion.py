@@ -46,6 +46,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from krlgen.model.controllers import PROFILES
 from krlgen.model.frames import Frame, Matrix, Vector, matmul, rotate
 from krlgen.model.robot import RobotModel
 from verifier.controller.kinematics import (
@@ -351,7 +352,7 @@ class MainRun:
         self,
         model: RobotModel,
         axes: tuple[float, ...],
-        tick_s: float = 0.012,
+        tick_s: float = PROFILES["krc1"].ipo_tick_s,
         on_event: Callable[[float, str, MotionBlock], None] | None = None,
     ):
         check_axis_limits(model, axes)

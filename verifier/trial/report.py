@@ -95,7 +95,7 @@ class TrialRecorder:
         self.trace: list[tuple[float, float, bool, float, bool]] = []
         self.initial_inputs: dict[int, bool] = {}
         self.initial_outputs: dict[int, bool] = {}
-        self.tick_s = 0.012
+        self.tick_s = 0.0  # the controller's cycle, known once attached
         self.model = None
         self.thresholds: dict[str, float] = {}
         self._sim = None
