@@ -45,3 +45,11 @@ def trials(help: str):
     return click.option(
         "--trials", type=click.IntRange(1, 100_000), default=None, metavar="N", help=help
     )
+
+
+model_uncertainty = click.option(
+    "--model-uncertainty",
+    is_flag=True,
+    help="Draw the model's uncertain parameters (the cell file's simulation.uncertainty) per "
+    "trial, and say which of them moves the S rate most.",
+)

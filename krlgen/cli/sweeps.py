@@ -91,6 +91,7 @@ def verify_sweep(
     only_trial,
     coverage=False,
     faults=None,
+    model_uncertainty=False,
 ):
     """--trials/--vary: the sweep's table (or JSON) and report; exit 1 when a trial crashed or
     failed silently, else 0."""
@@ -128,6 +129,7 @@ def verify_sweep(
             only_trial=only_trial,
             coverage=coverage,
             faults=faults,
+            model_uncertainty=model_uncertainty,
         )
         summaries = [c.summary() for c in conditions]
         every = [r for c in conditions for r in c.results]

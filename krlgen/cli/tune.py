@@ -30,6 +30,7 @@ from krlgen.model.diagnostics import InputError
     metavar="M/S",
     help="The fastest v_S to try (default: the robot's path limit).",
 )
+@options.model_uncertainty
 @options.as_json
 def command(
     cell_file: str,
@@ -38,6 +39,7 @@ def command(
     jobs: int | None,
     seed: int,
     highest: float | None,
+    model_uncertainty: bool,
     as_json: bool,
 ) -> None:
     """Find the highest v_S whose S rate's lower 95 % bound reaches the target (physical cell)."""
@@ -55,7 +57,15 @@ def command(
         )
     try:
         cell = load_cell(cell_file)
-        best, own, steps = find(cell, target, trials, seed, jobs or os.cpu_count() or 1, highest)
+        best, own, steps = find(
+            cell,
+            target,
+            trials,
+            seed,
+            jobs or os.cpu_count() or 1,
+            highest,
+            model_uncertainty=model_uncertainty,
+        )
     except InputError as exc:
         bad_input(exc, f"krlgen tune: {cell_file}: not tuned")
     gained = None

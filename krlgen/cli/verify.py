@@ -62,6 +62,7 @@ from verifier.controller.values import KrlRuntimeError
     help="Inject the fault NAME into the physical cell (b1_dead, valve_stuck, ...; repeatable; "
     "`none` for none). Default: the cell file's faults.active.",
 )
+@options.model_uncertainty
 @click.option(
     "--faults",
     "every_fault",
@@ -82,6 +83,7 @@ def command(
     only_trial: int | None,
     coverage: bool,
     fault_names: tuple[str, ...] | None,
+    model_uncertainty: bool,
     every_fault: str | None,
 ) -> None:
     """Run what `krlgen build` wrote against the simulated cell and judge the pick (one trial, or
@@ -93,13 +95,14 @@ def command(
     from verifier.trial.verify import human, locate, trial, write_report
 
     if every_fault:
-        if fault_names is not None or trials is not None or vary or only_trial is not None or gui:
+        sweep_options = trials is not None or vary or only_trial is not None or model_uncertainty
+        if fault_names is not None or sweep_options or gui:
             fail(
                 "krlgen verify: --faults all runs each fault alone, once: not with --fault, "
-                "--trials, --vary, --trial or --gui"
+                "--trials, --vary, --trial, --model-uncertainty or --gui"
             )
         verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage)
-    if trials is not None or vary or only_trial is not None:
+    if trials is not None or vary or only_trial is not None or model_uncertainty:
         verify_sweep(
             krc,
             cell_file,
@@ -112,6 +115,7 @@ def command(
             only_trial,
             coverage=coverage,
             faults=fault_names,
+            model_uncertainty=model_uncertainty,
         )
     try:
         cell, folder, notes = locate(Path(krc), cell_file)

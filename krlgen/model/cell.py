@@ -227,6 +227,21 @@ class OneWayModel(Section):
     blocked_share_off: quantity(DIMENSIONLESS, ge=0, le=1) = 0.3
 
 
+# The simulation parameters no data sheet gives, each with a plausible range (low, high) in the
+# key's own unit; `krlgen verify --model-uncertainty` draws them per trial. Where each range comes
+# from is in docs/cell-file.md (`simulation.uncertainty`). The E1-calibrated thresholds are not
+# here: E1 pins them.
+MODEL_UNCERTAINTY: dict[str, tuple[float, float]] = {
+    "b1.spot_radius": (2.5, 8.0),  # mm: an IR spot of 5..16 mm across at 80 mm
+    "b1.reflectivity_black_tape": (0.1, 0.4),  # black textile tape, against white paper
+    "b1.reflectivity_white_pvc": (0.7, 1.0),
+    "b1.reflectivity_coloured_bundle": (0.3, 0.8),
+    "b1.jitter": (0.05, 0.3),
+    "input_delay": (0.001, 0.005),  # s
+    "jaw_friction": (0.6, 1.5),  # the capture range E1 pins least
+}
+
+
 class Simulation(Section):
     """The physical cell's model parameters that no data sheet gives (verifier only)."""
 
@@ -235,6 +250,9 @@ class Simulation(Section):
     input_delay: quantity(TIME, ge=0, le=0.05) = PROFILES["krc1"].input_filter_s
     jaw_friction: quantity(DIMENSIONLESS, gt=0, le=5) = 1.2
     cable_links: Annotated[int, Field(ge=4, le=30)] = 20
+    uncertainty: dict[str, Annotated[list[float], Field(min_length=2, max_length=2)]] = Field(
+        default_factory=lambda: {k: list(v) for k, v in MODEL_UNCERTAINTY.items()}
+    )
 
 
 # The faults `krlgen verify --fault NAME` injects into the physical cell (verifier.trial.faults).
@@ -398,6 +416,37 @@ def io_problem(number: int, direction: str, profile: str) -> str | None:
     return None
 
 
+def _uncertainty_problems(simulation: Simulation) -> list[tuple[tuple[str, ...], str]]:
+    """Each range of simulation.uncertainty names a numeric simulation key, and both of its ends
+    are values that key may take, low first."""
+    problems = []
+    for key, (low, high) in simulation.uncertainty.items():
+        where = ("simulation", "uncertainty", key)
+        data = simulation.model_dump()
+        node, parts = data, key.split(".")
+        for part in parts[:-1]:
+            node = node.get(part) if isinstance(node, dict) else None
+        if (
+            not isinstance(node, dict)
+            or parts[-1] == "uncertainty"
+            or not isinstance(node.get(parts[-1]), float)
+        ):
+            problems.append((where, f"{key} is no number of the simulation section"))
+            continue
+        if low > high:
+            problems.append((where, f"the range {low:g}..{high:g} must start with its low end"))
+            continue
+        for end in (low, high):
+            node[parts[-1]] = end
+            try:
+                Simulation.model_validate(data)
+            except ValidationError as exc:
+                message = exc.errors(include_url=False)[0]["msg"]
+                problems.append((where, f"{end:g} is not a value {key} may take: {message}"))
+                break
+    return problems
+
+
 def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     """What the keys of a cell say together that is wrong, as (key path, message) pairs."""
     problems: list[tuple[tuple[str, ...], str]] = []
@@ -409,6 +458,8 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     profile = robot.kss_profile
     facts = PROFILES[profile]
     model = MODELS[robot.model]
+
+    problems += _uncertainty_problems(cell.simulation)
 
     if PROFILE_OF_CONTROLLER[robot.controller] != profile:
         add(

@@ -46,3 +46,24 @@ def test_tune_finds_a_passing_velocity_at_least_the_cells_own(run_cli):
 def test_too_few_trials_for_the_target_are_refused(run_cli):
     result = run_cli("tune", SAMPLES / "cell.yaml", "--target", "0.99", "--trials", "20")
     assert result.exit_code == 2 and "use at least 381" in result.stderr
+
+
+def test_tune_with_model_uncertainty_draws_the_models_parameters_in_every_trial(
+    run_cli, monkeypatch
+):
+    from verifier.experiments import tune
+
+    real, seen = tune.sweep, []
+
+    def sweep(conditions, *args, **kwargs):
+        seen.append(kwargs.get("model_uncertainty"))
+        out = real(conditions, *args, **kwargs)
+        seen.append(all(r.model for c in out for r in c.results))
+        return out
+
+    monkeypatch.setattr(tune, "sweep", sweep)
+    args = ["--target", "0.5", "--trials", "4", "--highest", "0.21", "--jobs", "1", "--json"]
+    result = run_cli("tune", SAMPLES / "cell.yaml", *args, "--model-uncertainty")
+    assert result.exit_code == 0, result.output  # seed 0: the cell's own 0.2 m/s passes
+    assert [step["v_scan"] for step in json.loads(result.stdout)["steps"]] == [0.2, 0.21]
+    assert seen and all(seen), seen  # flag passed on, and every trial drew its parameters

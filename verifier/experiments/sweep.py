@@ -92,6 +92,7 @@ class TrialResult:
     grasp_error_mm: dict | None = None
     crash: str | None = None
     lines_run: dict | None = None  # with coverage: {file name: {line: n}} (verifier.trial.coverage)
+    model: dict | None = None  # with --model-uncertainty: the parameters drawn for it
 
 
 @dataclass
@@ -132,7 +133,16 @@ class Condition:
                 "mean": float(np.mean(cycle)) if cycle else None,
                 "max": float(np.max(cycle)) if cycle else None,
             },
+            **self._uncertainty(),
         }
+
+    def _uncertainty(self) -> dict:
+        """With --model-uncertainty: which of the model's uncertain parameters moves S most."""
+        if not any(r.model for r in self.results):
+            return {}
+        from verifier.experiments.uncertainty import sensitivity
+
+        return {"model_uncertainty": sensitivity(self.cell, self.results)}
 
 
 def conditions_of(cell: Cell, vary: list[tuple[str, list]]) -> list[Condition]:
@@ -172,14 +182,17 @@ def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list
     return notes
 
 
-def run_trial(job: tuple[Cell, Path, int, int, int, bool, tuple[str, ...]]) -> TrialResult:
+def run_trial(job: tuple) -> TrialResult:
     """One trial in a worker; a crash of the trial is caught and reported, not raised. The
-    faults named in the job get their parameters from the condition's cell."""
+    faults named in the job get their parameters from the condition's cell; the model's drawn
+    parameters (if any) are set in that cell first."""
     from verifier.trial.faults import faults_for
     from verifier.trial.verify import trial
 
-    cell, folder, condition, k, seed, coverage, fault_names = job
+    cell, folder, condition, k, seed, coverage, fault_names, drawn = job
     try:
+        if drawn:
+            cell = cell_with(cell, drawn)
         faults = faults_for(cell, fault_names)
         verdict = trial(cell, folder, seed, coverage=coverage, faults=faults)
     except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the sweep
@@ -197,6 +210,7 @@ def run_trial(job: tuple[Cell, Path, int, int, int, bool, tuple[str, ...]]) -> T
         verdict.cycle_time_s,
         verdict.grasp_error_mm,
         lines_run=verdict.lines_run,
+        model=drawn or None,
     )
 
 
@@ -210,13 +224,27 @@ def sweep(
     only_trial: int | None = None,
     coverage: bool = False,
     faults: tuple[str, ...] = (),
+    model_uncertainty: bool = False,
 ) -> list[Condition]:
     """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes;
     with `coverage` each result carries its lines run (verifier.trial.coverage.merge adds them up).
-    Every trial has the `faults` (names, verifier.trial.faults) injected."""
+    Every trial has the `faults` (names, verifier.trial.faults) injected; with
+    `model_uncertainty` each draws the model's uncertain parameters (verifier.experiments.
+    uncertainty), except those the condition varies."""
+    from verifier.experiments.uncertainty import draw
+
     numbers = [only_trial] if only_trial is not None else list(range(trials))
     work = [
-        (c.cell, c.folder or folder, i, k, trial_seed(seed, i, k), coverage, tuple(faults))
+        (
+            c.cell,
+            c.folder or folder,
+            i,
+            k,
+            trial_seed(seed, i, k),
+            coverage,
+            tuple(faults),
+            draw(c.cell, seed, i, k, fixed=c.vary) if model_uncertainty else {},
+        )
         for i, c in enumerate(conditions)
         for k in numbers
     ]
@@ -280,5 +308,9 @@ def table(conditions: list[Condition], trials: int) -> str:
             lines.append(
                 f"  trial {crash['trial']} (seed {crash['seed']}) crashed: {crash['error']}"
             )
+        if "model_uncertainty" in s:
+            from verifier.experiments.uncertainty import lines as model_lines
+
+            lines += model_lines(s["model_uncertainty"])
     lines.append(f"{trials} trials per condition; S/f/U counts with 95 % Wilson intervals")
     return "\n".join(lines)

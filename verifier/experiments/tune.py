@@ -37,11 +37,19 @@ class Step:
 
 
 def evaluate(
-    cell: Cell, v: float, trials: int, seed: int, jobs: int, workdir: Path, index: int
+    cell: Cell,
+    v: float,
+    trials: int,
+    seed: int,
+    jobs: int,
+    workdir: Path,
+    index: int,
+    model_uncertainty: bool = False,
 ) -> Step:
     varied = cell_with(cell, {"skill.v_scan": v})
     condition = Condition({"skill.v_scan": v}, varied)
-    sweep([condition], program(varied, workdir), trials, seed + index, jobs)
+    folder = program(varied, workdir)
+    sweep([condition], folder, trials, seed + index, jobs, model_uncertainty=model_uncertainty)
     summary = condition.summary()
     successes = summary["counts"]["S"]
     done = sum(summary["counts"].values())
@@ -66,8 +74,11 @@ def tune(
     jobs: int = 1,
     highest: float | None = None,
     tolerance: float = 0.02,
+    model_uncertainty: bool = False,
 ) -> tuple[Step | None, Step, list[Step]]:
-    """(the fastest passing step or None, the cell's own v_S step, every step tried)."""
+    """(the fastest passing step or None, the cell's own v_S step, every step tried). With
+    `model_uncertainty` every trial draws the model's uncertain parameters, so a step's S rate
+    is over the model's whole range, not only at its centre."""
     from krlgen.model.robot import MODELS
 
     n = trials or trials_needed(target)
@@ -77,7 +88,7 @@ def tune(
         workdir = Path(tmp)
 
         def check(v: float) -> Step:
-            step = evaluate(cell, v, n, seed, jobs, workdir, len(steps))
+            step = evaluate(cell, v, n, seed, jobs, workdir, len(steps), model_uncertainty)
             step.passed = step.lower >= target
             steps.append(step)
             return step
