@@ -96,3 +96,22 @@ def test_a_bad_uncertainty_range_is_refused_with_its_key(ranges, key, fragment, 
         load_cell(cell_file)
     (finding,) = raised.value.findings
     assert finding.key == f"simulation.uncertainty.{key}" and fragment in finding.message
+
+
+def test_the_outcome_picture_shows_the_spread_the_model_does_not_know(tmp_path, run_cli):
+    import matplotlib.image
+    import numpy as np
+
+    krc = tmp_path / "KRC"
+    assert run_cli("build", SAMPLES / "cell.yaml", "-o", krc).exit_code == 0
+
+    def blue_pixels(*options) -> int:
+        report = tmp_path / f"report{len(options)}"
+        args = ["verify", krc, "--trials", "6", "--seed", "2", "--report", report, *options]
+        assert run_cli(*args).exit_code == 0
+        image = matplotlib.image.imread(report / "outcomes.png")[:, :, :3]
+        blue = np.array([0x1F, 0x5F, 0xA8]) / 255.0  # the colour of the model's spread
+        return int((np.abs(image - blue).max(axis=2) < 0.05).sum())
+
+    assert blue_pixels() == 0
+    assert blue_pixels("--model-uncertainty") > 100

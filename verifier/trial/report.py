@@ -477,6 +477,42 @@ def _spans(changes: list[tuple[float, bool]], initial: bool, end_s: float):
     return spans
 
 
+def _model_spread(ax, summaries: list[dict]) -> None:
+    """With --model-uncertainty: beside each condition's S bar, the S rate in the lower and the
+    upper third of the range of the parameter that moves it most (what the model does not know,
+    next to what the trials cannot tell)."""
+    shown = False
+    for x, s in enumerate(summaries):
+        rows = s.get("model_uncertainty", {}).get("parameters", [])
+        row = next(
+            (r for r in rows if r["low"]["S"] is not None and r["high"]["S"] is not None), None
+        )
+        if row is None:
+            continue
+        ends = [100.0 * row["low"]["S"], 100.0 * row["high"]["S"]]
+        ax.plot([x + 0.3, x + 0.3], ends, color="#1f5fa8", linestyle="--", linewidth=1.5)
+        ax.plot([x + 0.3], [ends[0]], marker="v", color="#1f5fa8")
+        ax.plot([x + 0.3], [ends[1]], marker="^", color="#1f5fa8")
+        ax.annotate(
+            row["key"].removeprefix("simulation."),
+            (x + 0.27, max(ends) - 4),
+            fontsize=7,
+            color="#1f5fa8",
+            ha="right",
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none", "pad": 1},
+        )
+        shown = True
+    if shown:
+        ax.plot(
+            [],
+            [],
+            color="#1f5fa8",
+            linestyle="--",
+            marker="^",
+            label="S, low (v) / high (^) third\nof a model range",
+        )
+
+
 def write_sweep_pictures(folder: Path, conditions) -> list[Path]:
     """`outcomes.png` (stacked S/f/U bars per condition, as in the paper's figures, with the 95 %
     interval of S) and `errors.png` (histograms of the grasp error along eta and xi)."""
@@ -511,6 +547,7 @@ def write_sweep_pictures(folder: Path, conditions) -> list[Path]:
         capsize=4,
         label="S, 95 % interval",
     )
+    _model_spread(ax, summaries)
     trials = [sum(s["counts"].values()) for s in summaries]
     ax.set_ylabel("trials (%)")
     ax.set_ylim(0, 105)
