@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import shutil
 
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from fuzzing import examples
+from krlgen.model.cell import load_cell
 from support import SAMPLES
 from support.cli import exit_code_of
 
@@ -62,6 +63,8 @@ def mutated_cell(draw) -> str:
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(mutated_cell())
+# Found by make fuzz: a mutation that renames the skill still builds, into files of that name.
+@example(SAMPLE.replace("  name: PICK_DLO", "  name: nullPICK_DLO"))
 def test_mutated_cell_builds_or_fails_cleanly(tmp_path, run_cli, text):
     cell = tmp_path / "cell.yaml"
     cell.write_text(text, encoding="utf-8", errors="surrogatepass")
@@ -71,10 +74,11 @@ def test_mutated_cell_builds_or_fails_cleanly(tmp_path, run_cli, text):
     code = exit_code_of(result)  # an exception fails here, with its traceback
     event(f"exit {code}")
     lines = result.stderr.splitlines()
-    if code == 0:  # the files are written and the stderr is empty
+    if code == 0:  # the files are written (named after the skill) and the stderr is empty
         assert lines == [], result.stderr
-        assert f"wrote {out / 'R1' / 'Program' / 'PICK_DLO.src'}" in result.stdout
-        assert (out / "R1" / "Program" / "PICK_DLO.dat").is_file()
+        name = load_cell(cell).skill.name  # a mutation may have renamed the skill
+        assert f"wrote {out / 'R1' / 'Program' / f'{name}.src'}" in result.stdout
+        assert (out / "R1" / "Program" / f"{name}.dat").is_file()
     else:  # bad input: findings naming the cell file, then the summary; nothing written
         assert code == 2, (code, result.output)
         assert lines[-1] == f"krlgen build: {cell}: nothing written", result.stderr
