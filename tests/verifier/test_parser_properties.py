@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import re
 
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from fuzzing import examples
@@ -125,6 +125,8 @@ def test_random_bytes_parse_or_raise_a_krl_syntax_error(data):
     suppress_health_check=[HealthCheck.function_scoped_fixture],
 )
 @given(mutated(SRC))
+# Found by make fuzz: an error binding the main routine's parameters had no place (": error:").
+@example(SRC.replace(b"DEF PICK_DLO(V_S:IN", b"DEF PICK_DLO(_S:IN"))
 def test_check_and_run_of_a_mutated_program_end_cleanly(tmp_path, run_cli, data):
     program = tmp_path / "PICK_DLO.src"
     program.write_bytes(data)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 PROG = "DEF PROG()\r\n  WAIT FOR $IN[4]\r\n  $OUT[2]=TRUE\r\n  COUNT=COUNT+1\r\nEND\r\n"
 DAT = 'DEFDAT PROG\r\n  DECL INT COUNT=0\r\n  DECL CHAR NAME[8]\r\n  NAME[]="ABC"\r\nENDDAT\r\n'
 
@@ -34,6 +36,35 @@ def test_trace_lists_the_lines_that_ran(tmp_path, run_cli):
     result = run_cli("run", prog, "--stimulus", tmp_path / "stim.yaml", "--json", "--trace")
     lines = [t["line"] for t in json.loads(result.stdout)["trace"]]
     assert lines == [2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    "header, args, where, message",
+    [
+        ("DEF PROG(_S:IN)\r\nEND\r\n", ["0.2"], "1:10", "the parameter _S of PROG has no type"),
+        (
+            "DEF PROG(V:IN)\r\n  REAL V\r\nEND\r\n",
+            ["0.2", "0.1"],
+            "1:1",
+            "PROG takes 1 parameters, 2 given",
+        ),
+        (
+            "DEF PROG(V:IN)\r\n  REAL V\r\nEND\r\n",
+            ["TRUE"],
+            "1:10",
+            "V: a BOOL cannot be assigned to REAL",
+        ),
+    ],
+    ids=["untyped parameter", "one argument too many", "wrong type"],
+)
+def test_an_argument_that_cannot_be_bound_is_named_at_the_def_line(
+    tmp_path, run_cli, header, args, where, message
+):
+    # Before, such errors had no place: ":0: error: ..." (issue 14) or ": error: ...".
+    prog = write(tmp_path, src=header)
+    result = run_cli("run", prog, *[a for arg in args for a in ("--arg", arg)])
+    assert result.exit_code == 1
+    assert f"{prog}:{where}: error: {message}" in result.stderr.splitlines()
 
 
 def test_runtime_error_exits_1_with_file_and_line(tmp_path, run_cli):

@@ -339,17 +339,26 @@ class Interpreter:
     ) -> Exec:
         """Run a routine to its end, called from outside the program (the controller's main
         call): the arguments are Python values (bool, int, float), each stored into its
-        parameter as an assignment would."""
-        routine = target[0]
-        frame, declared = self._activation(target, len(values), caller, is_handler=False)
-        for param, value in zip(routine.params, values):
-            key = param.name.upper()
-            t = declared.get(key)
-            if t is None:
-                raise KrlRuntimeError(f"the parameter {param.name} of {routine.name} has no type")
-            cell = _cell(key, t, self)
-            cell.value = store(cell.value, value, t, self.types, param.name)
-            frame.cells[key] = cell
+        parameter as an assignment would. An error binding them is placed at the routine's DEF
+        line (at the parameter, where it is one parameter's), as no statement has run yet."""
+        routine, module = target
+        try:
+            frame, declared = self._activation(target, len(values), caller, is_handler=False)
+            for param, value in zip(routine.params, values):
+                key = param.name.upper()
+                t = declared.get(key)
+                if t is None:
+                    raise KrlRuntimeError(
+                        f"the parameter {param.name} of {routine.name} has no type"
+                    ).at(module.file, param.line, param.column)
+                cell = _cell(key, t, self)
+                try:
+                    cell.value = store(cell.value, value, t, self.types, param.name)
+                except KrlRuntimeError as exc:
+                    raise exc.at(module.file, param.line, param.column) from None
+                frame.cells[key] = cell
+        except KrlRuntimeError as exc:
+            raise exc.at(module.file, routine.line, routine.column) from None
         yield from self._execute(target, frame, declared)
 
     def _activation(
