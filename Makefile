@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fuzz bench clean experiments e1 e1-latency e2 e2-dsmax e3
+.PHONY: demo test fuzz bench clean experiments e1 e1-latency e1-model e2 e2-dsmax e3
 
 # The virtual environment is (re)installed when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -51,13 +51,18 @@ define experiment
 	cat $(OUT)/$(1)/table.txt
 endef
 
-experiments: e1 e1-latency e2 e2-dsmax e3
+experiments: e1 e1-latency e1-model e2 e2-dsmax e3
 
 e1: $(STAMP)
 	$(call experiment,e1,samples/cell.yaml,--vary $(SPEEDS))
 
 e1-latency: $(STAMP)
 	$(call experiment,e1-latency,samples/cell.yaml,--vary $(SPEEDS) --vary skill.latency_compensation=true)
+
+# E1 with the model's uncertain parameters drawn per trial (docs/cell-file.md): how much of the
+# prediction is the model's, not the trials'.
+e1-model: $(STAMP)
+	$(call experiment,e1-model,samples/cell.yaml,--vary $(SPEEDS) --model-uncertainty)
 
 e2: $(STAMP)
 	$(call experiment,e2-a-white,samples/cable_a_white.yaml,--vary $(SPEEDS))
