@@ -160,6 +160,7 @@ class Interpreter:
         self._stops: dict[int, bool] = {}
         # id(ast.Name) -> what it stands for (the nodes live as long as the program)
         self._bindings: dict[int, Ref | _Local] = {}
+        self._declared: dict[int, dict[str, KrlType]] = {}  # id(routine) -> its variables' types
         self._stop_types = ast.statement_types(machine.facts.advance_stop_statements)
 
     # ------------------------------------------------------------------ names
@@ -319,10 +320,7 @@ class Interpreter:
         routine = target[0]
         frame, declared = self._activation(target, len(call.args), caller, is_handler)
         for param, arg in zip(routine.params, call.args):
-            key = param.name.upper()
-            t = declared.get(key)
-            if t is None:
-                raise KrlRuntimeError(f"the parameter {param.name} of {routine.name} has no type")
+            key, t = _parameter_type(routine, param, declared)
             mode = (param.mode or "OUT").upper()
             if arg is None:
                 frame.cells[key] = _cell(key, t, self)
@@ -345,14 +343,9 @@ class Interpreter:
         try:
             frame, declared = self._activation(target, len(values), caller, is_handler=False)
             for param, value in zip(routine.params, values):
-                key = param.name.upper()
-                t = declared.get(key)
-                if t is None:
-                    raise KrlRuntimeError(
-                        f"the parameter {param.name} of {routine.name} has no type"
-                    ).at(module.file, param.line, param.column)
-                cell = _cell(key, t, self)
                 try:
+                    key, t = _parameter_type(routine, param, declared)
+                    cell = _cell(key, t, self)
                     cell.value = store(cell.value, value, t, self.types, param.name)
                 except KrlRuntimeError as exc:
                     raise exc.at(module.file, param.line, param.column) from None
@@ -376,7 +369,10 @@ class Interpreter:
                 "levels): endless recursion?"
             )
         frame = Frame(routine, module, depth=caller.depth + 1, is_handler=is_handler)
-        return frame, _declared_types(routine, self)
+        declared = self._declared.get(id(routine))
+        if declared is None:
+            declared = self._declared[id(routine)] = _declared_types(routine)
+        return frame, declared
 
     def _execute(
         self, target: tuple[ast.Routine, ModuleData], frame: Frame, declared: dict[str, KrlType]
@@ -457,7 +453,7 @@ class Interpreter:
                 stmt,
                 (ast.InterruptDecl, ast.If, ast.While, ast.Repeat, ast.Switch, ast.For, ast.Loop),
             ):
-                cached = any(self.machine.stops_advance(n.name, frame) for n in _own_names(stmt))
+                cached = any(self.machine.stops_advance(n.name, frame) for n in _names(stmt))
             elif isinstance(stmt, (ast.If, ast.While, ast.Repeat, ast.Switch)):
                 cond = stmt.selector if isinstance(stmt, ast.Switch) else stmt.condition
                 cached = any(self.machine.stops_advance(n.name, frame) for n in _names(cond))
@@ -687,18 +683,24 @@ def _cell(name: str, t: KrlType, interp: Interpreter):
     return Cell(name, t, default_value(t, interp.types))
 
 
-def _declared_types(routine: ast.Routine, interp: Interpreter) -> dict[str, KrlType]:
-    cache = interp.__dict__.setdefault("_decl_cache", {})
-    found = cache.get(id(routine))
-    if found is None:
-        found = {}
-        for decl in routine.declarations:
-            if isinstance(decl, ast.VarDecl):
-                for item in decl.items:
-                    dims = tuple(const_int(d) for d in item.dims or ())
-                    found.setdefault(item.name.upper(), KrlType(decl.type_name.upper(), dims))
-        cache[id(routine)] = found
+def _declared_types(routine: ast.Routine) -> dict[str, KrlType]:
+    """The types of a routine's parameters and locals, by upper-case name."""
+    found: dict[str, KrlType] = {}
+    for decl in routine.declarations:
+        if isinstance(decl, ast.VarDecl):
+            for item in decl.items:
+                dims = tuple(const_int(d) for d in item.dims or ())
+                found.setdefault(item.name.upper(), KrlType(decl.type_name.upper(), dims))
     return found
+
+
+def _parameter_type(routine: ast.Routine, param, declared: dict) -> tuple[str, KrlType]:
+    """A parameter's upper-case name and its declared type (a parameter must have one)."""
+    key = param.name.upper()
+    t = declared.get(key)
+    if t is None:
+        raise KrlRuntimeError(f"the parameter {param.name} of {routine.name} has no type")
+    return key, t
 
 
 def const_int(expr) -> int:
@@ -718,11 +720,6 @@ def _label_index(body, label: str) -> int | None:
 
 def _names(expr) -> list[ast.Name]:
     return [node for node in ast.walk(expr) if isinstance(node, ast.Name)]
-
-
-def _own_names(stmt: ast.Statement) -> list[ast.Name]:
-    """The names a statement reads or writes itself (not those of the blocks inside it)."""
-    return _names(stmt)
 
 
 def _text(expr) -> str:

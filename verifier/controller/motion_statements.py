@@ -42,26 +42,23 @@ class MotionStatements:
         self._actions: list[tuple[float, Trigger]] = []  # due at a time of the main run
 
     def params(self) -> MotionParams:
-        vel, acc, apo = (
-            self.controller.system.variables["$VEL"].value,
-            self.controller.system.variables["$ACC"].value,
-            self.controller.system.variables["$APO"].value,
-        )
+        variables = self.controller.system.variables
+        vel, acc, apo = variables["$VEL"].value, variables["$ACC"].value, variables["$APO"].value
         base, tool = self.controller.system.frames()
         return MotionParams(
             vel_cp=float(vel["CP"]),
             acc_cp=float(acc["CP"]),
             vel_ori=float(vel["ORI1"]),
             acc_ori=float(acc["ORI1"]),
-            vel_axis=tuple(float(v) for v in self.controller.system.variables["$VEL_AXIS"].value),
-            acc_axis=tuple(float(v) for v in self.controller.system.variables["$ACC_AXIS"].value),
+            vel_axis=tuple(float(v) for v in variables["$VEL_AXIS"].value),
+            acc_axis=tuple(float(v) for v in variables["$ACC_AXIS"].value),
             base=base,
             tool=tool,
             apo_cdis=float(apo["CDIS"]),
             apo_cptp=float(apo["CPTP"]),
             apo_cori=float(apo["CORI"]),
             apo_cvel=float(apo["CVEL"]),
-            ori_type=self.controller.system.variables["$ORI_TYPE"].value.name,
+            ori_type=variables["$ORI_TYPE"].value.name,
         )
 
     def motion(self, stmt: ast.Motion, frame: Frame):

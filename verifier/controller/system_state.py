@@ -160,12 +160,8 @@ class SystemState:
         """The I/O a SIGNAL names; its numbers are checked against the profile on first use."""
         ref = self._signal_refs.get(id(signal))
         if ref is None:
-            size = self.facts.array_size(signal.array)
             for index in (signal.first, signal.last):
-                if not 1 <= index <= size:
-                    raise KrlRuntimeError(
-                        f"Array index inadmissible: {signal.array}[{index}] (1..{size})", 1409
-                    )
+                self._live_refs[signal.array].at(index)  # the array's own range check
             ref = self._signal_refs[id(signal)] = _SignalRef(self, signal)
         return ref
 
