@@ -14,6 +14,7 @@ from pathlib import Path
 import jinja2
 
 from krlgen.model.cell import Cell
+from krlgen.model.controllers import PROFILES
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.literals import krl, krl_text
 from krlgen.model.robot import MODELS
@@ -125,6 +126,13 @@ def skill_context(cell: Cell, cell_file: str) -> dict:
         "scan_len": skill.max_scan_length,
         "d_max": cell.d_max,
         "ds_max": skill.delta_s_max,
+        # $POS_INT is latched once per interpolation cycle, so a travel between two edges is
+        # off by up to one cycle's travel either way (docs/cell-file.md, delta_s_max). The
+        # confirming pass is slow enough that two of its steps fit into what the aperture
+        # leaves beyond DS_MAX: what it accepts fits the jaws.
+        "t_ipo": PROFILES[cell.robot.kss_profile].ipo_tick_s,
+        "v_confirm": confirm_velocity(cell),
+        "confirm_run": CONFIRM_RUN_MM,
         "feed_len": skill.max_feed_length,
         "rescans": skill.rescans,
         "retries": skill.retries,
@@ -142,6 +150,19 @@ def skill_context(cell: Cell, cell_file: str) -> dict:
         "lat_b1": b1.response_time + DETECTION_DELAY_S,
         "lat_b2": b2.response_time + DETECTION_DELAY_S,
     }
+
+
+# How far before B1's first edge the confirming pass of the too-large check ends (mm): beyond
+# the first edge's delay and the light spot's half width at any speed the cell allows.
+CONFIRM_RUN_MM = 20.0
+
+
+def confirm_velocity(cell: Cell) -> float:
+    """The too-large check's confirming pass (m/s): slow enough that the travel it measures,
+    off by at most one interpolation cycle's travel, tells DS_MAX from the aperture."""
+    tick = PROFILES[cell.robot.kss_profile].ipo_tick_s
+    gap = cell.gripper.aperture - cell.skill.delta_s_max  # mm, > 0 (cell validation)
+    return math.floor(gap / (2 * tick)) / 1000 if gap >= 2 * tick else gap / (2 * tick) / 1000
 
 
 def render_skill(

@@ -282,12 +282,20 @@ def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(e
 @pytest.mark.slow
 def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every_fault):
     # Every executable line of PICK_DLO.src, each branch of the error handling included, runs
-    # in one fault's trial or another (the faults that pick the cable run the happy path).
+    # in one fault's trial or another (the faults that pick the cable run the happy path), but
+    # the too-large check's confirming pass: at the sample's 0.2 m/s no fault gives B1 a pulse
+    # the latch cannot judge (test_pick_program runs it, at 0.8 m/s).
     lines = every_fault.stdout.splitlines()
     summary = next(line for line in lines if line.startswith("coverage over"))
     assert summary.startswith(f"coverage over {len(FAULT_NAMES)} runs:")
-    assert summary.endswith("(100.0 %)"), "\n".join(line for line in lines if "not run" in line)
-    assert "  PICK_DLO.src:" in every_fault.stdout and "not run:" not in every_fault.stdout
+    src = (built / "R1" / "Program" / "PICK_DLO.src").read_text(encoding="latin-1").splitlines()
+    start = next(n for n, text in enumerate(src, 1) if text.startswith("DEF CONFIRM_SIZE("))
+    end = next(n for n, text in enumerate(src, 1) if n > start and text == "END")
+    call = next(n for n, text in enumerate(src, 1) if "CONFIRM_SIZE(SIDE, RES)" in text)
+    not_run = [int(line.split(":")[1]) for line in lines if "not run:" in line]
+    assert not_run and all(start < n < end or n == call for n in not_run), "\n".join(
+        line for line in lines if "not run" in line
+    )
 
 
 def test_faults_all_fails_on_a_silent_failure(tmp_path, monkeypatch, sample_text):

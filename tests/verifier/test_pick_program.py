@@ -89,6 +89,32 @@ def test_an_object_wider_than_delta_s_max_is_too_large(tmp_path):
     )
 
 
+def test_a_pulse_the_latch_cannot_judge_is_measured_again_slowly_and_a_cable_that_fits_is_taken(
+    tmp_path,
+):
+    # The ideal cell's pulse is the cable plus its 2 mm spot: 18.5 mm for a 16.5 mm cable, below
+    # DS_MAX (19 mm). At 0.8 m/s $POS_INT is latched in steps of 9.6 mm, so the scan measures
+    # 9.6 or 19.2 mm: the second would have been refused before the check knew the latch.
+    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=16.5), v_scan=0.8)
+    assert data(controller, "PICK_RESULT") == 1
+    confirmed = data(controller, "DS_CONFIRM")
+    assert abs(confirmed - 18.5) <= 1000 * data(controller, "V_CONFIRM") * 0.012 + 1e-6
+
+
+def test_a_pulse_the_latch_cannot_judge_is_refused_when_the_slow_pass_finds_it_too_wide(tmp_path):
+    # 22 mm + 2 mm spot: the fast scan latches 19.2 (within DS_MAX + one step) or 28.8 mm; the
+    # confirming pass measures 24 mm and refuses it.
+    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=22.0), v_scan=0.8)
+    assert data(controller, "PICK_RESULT") == 3
+    assert data(controller, "DS_CONFIRM") > data(controller, "DS_MAX")
+
+
+def test_a_pulse_well_inside_ds_max_needs_no_second_look(tmp_path):
+    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=8.0), v_scan=0.2)
+    assert data(controller, "PICK_RESULT") == 1
+    assert data(controller, "DS_CONFIRM") == 0.0
+
+
 def test_b2_never_interrupted_fails_the_grasp_after_every_retry(tmp_path):
     controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, b2_works=False))
     assert data(controller, "PICK_RESULT") == 4
