@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fuzz bench clean experiments e1 e1-latency e1-model e2 e2-dsmax e3
+.PHONY: demo test fuzz bench clean experiments e1 e1-latency e1-model e2 e2-laser e3
 
 # The virtual environment is (re)installed when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -51,7 +51,7 @@ define experiment
 	cat $(OUT)/$(1)/table.txt
 endef
 
-experiments: e1 e1-latency e1-model e2 e2-dsmax e3
+experiments: e1 e1-latency e1-model e2 e2-laser e3
 
 e1: $(STAMP)
 	$(call experiment,e1,samples/cell.yaml,--vary $(SPEEDS))
@@ -68,10 +68,10 @@ e2: $(STAMP)
 	$(call experiment,e2-a-white,samples/cable_a_white.yaml,--vary $(SPEEDS))
 	$(call experiment,e2-c,samples/cable_c.yaml,--vary $(SPEEDS))
 
-# E2 again with the largest travel between two edges the aperture allows (not in the paper).
-e2-dsmax: $(STAMP)
-	$(call experiment,e2-a-white-ds199,samples/cable_a_white.yaml,--vary $(SPEEDS) --vary skill.delta_s_max=19.9)
-	$(call experiment,e2-c-ds199,samples/cable_c.yaml,--vary $(SPEEDS) --vary skill.delta_s_max=19.9)
+# Cable form C with a laser B1 instead of the infrared one (not in the paper: skill.md expects
+# that a laser's small spot can slip between the bundle's wires).
+e2-laser: $(STAMP)
+	$(call experiment,e2-c-laser,samples/cable_c_laser.yaml,--vary $(SPEEDS))
 
 e3: $(STAMP)
 	$(call experiment,e3-d080,samples/cable_c.yaml,--vary skill.v_scan=0.6)

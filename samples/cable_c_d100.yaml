@@ -67,6 +67,8 @@ cable:
   diameter: 12 mm
   mass_per_length: 0.2 kg/m
   surface: coloured_bundle
+  wires: 6                   # side by side around the bundle, with 0.75 mm gaps between them
+  wire_diameter: 3.5 mm
   rest_bend: 40 deg          # plastic bend along the whole length
   bend_uncertainty: 15 deg   # +/- spread of that bend from cable to cable
   bending_stiffness: 0.02 N*m^2

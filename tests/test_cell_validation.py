@@ -377,12 +377,12 @@ BAD_CELLS = [
         "comment: ENDFOLD",
     ),
     (
-        "barrier hysteresis the wrong way",
+        "B1's pulses slower than its response time",
         "  bending_stiffness: 0.02 N*m^2\n",
-        "  bending_stiffness: 0.02 N*m^2\nsimulation:\n  b1:\n    threshold_off: 0.2\n",
-        "simulation.b1.threshold_off",
-        "0.2 must be below threshold_on 0.08 (the hysteresis)",
-        "threshold_off: 0.2",
+        "  bending_stiffness: 0.02 N*m^2\nsimulation:\n  b1:\n    pulse_period: 6 ms\n",
+        "simulation.b1.pulse_period",
+        "3 pulses of 6 ms take longer than B1's response time of 15 ms",
+        "pulse_period: 6 ms",
     ),
     (
         "unknown simulation key",

@@ -126,6 +126,9 @@ class ReflexBarrier(Section):
     range_min: quantity(LENGTH, ge=0, le=5000) = 15.0
     range_max: quantity(LENGTH, gt=0, le=5000) = 100.0
     response_time: quantity(TIME, gt=0, le=1) = 0.015
+    # An infrared LED's spot grows to several mm; a laser diode's stays about a millimetre
+    # (the simulation's spot defaults follow it, docs/cell-file.md).
+    light: Literal["infrared", "laser"] = "infrared"
 
 
 class OneWayBarrier(Section):
@@ -196,26 +199,39 @@ class Cable(Section):
     rest_bend: quantity(ANGLE, ge=0, le=180) = 40.0
     bend_uncertainty: quantity(ANGLE, ge=0, le=90) = 15.0
     bending_stiffness: quantity(BENDING_STIFFNESS, gt=0, le=100) = 0.02
+    # A bundle of single wires (form C): side by side on a ring filling the diameter, with the
+    # gaps that leaves, sheaths of different colours. 1: one round surface (forms A, A w).
+    wires: Annotated[int, Field(ge=1, le=19)] = 1
+    wire_diameter: quantity(LENGTH, gt=0, le=100) = None
 
 
 Share = quantity(DIMENSIONLESS, ge=0, le=1)
 
 
 class ReflexModel(Section):
-    """How the simulated B1 turns returned light into a switching output (verifier only)."""
+    """How the simulated B1 turns the light its cable sends back into a switching output
+    (verifier only; docs/cell-file.md says where each value comes from)."""
 
-    reflectivity_black_tape: Share = 0.25
-    reflectivity_coloured_bundle: Share = 0.55
-    reflectivity_white_pvc: Share = 0.9
-    reflectivity_spread: Share = 0.1
-    spot_radius: quantity(LENGTH, gt=0, le=50) = 4.0
-    threshold_on: quantity(DIMENSIONLESS, gt=0, le=1) = 0.08
-    threshold_off: quantity(DIMENSIONLESS, gt=0, le=1) = 0.07
-    near_factor: Share = 0.7
-    far_factor: Share = 0.35
-    fixed_share: Share = 0.3
-    nominal_margin: quantity(DIMENSIONLESS, gt=0, le=100) = 0.5
-    jitter: quantity(DIMENSIONLESS, ge=0, le=1) = 0.15
+    remission_black_tape: quantity(DIMENSIONLESS, gt=0, le=1) = 0.35
+    remission_coloured_bundle: Share = 0.8
+    remission_white_pvc: Share = 0.88
+    remission_spread: Share = 0.05
+    colour_spread: Share = 0.15  # a bundle's wires: remission within +-this share of the surface's
+    # The defaults are an infrared LED's; where barriers.b1.light is laser and the cell file
+    # gives no spot, the verifier takes a laser diode's 1 and 1.5 mm (docs/cell-file.md).
+    spot_diameter_lens: quantity(LENGTH, gt=0, le=50) = 3.0
+    spot_diameter_far: quantity(LENGTH, gt=0, le=100) = 12.0
+    # B1's excess gain at maximum sensitivity on black textile tape filling the spot at
+    # range_max: what E1 pins (docs/experiments.md). With the tape's remission it gives the
+    # white card's, and so the light of every other surface.
+    gain_black_tape: quantity(DIMENSIONLESS, gt=0, le=20) = 1.0
+    sensitivity: Literal["taught"] | quantity(DIMENSIONLESS, gt=0, le=1) = "taught"
+    teach_reserve: quantity(DIMENSIONLESS, ge=1, le=20) = 2.0
+    hysteresis: quantity(DIMENSIONLESS, ge=0, lt=1) = 0.15
+    pulses: Annotated[int, Field(ge=1, le=20)] = 3
+    # Not given in the cell file: a fifth of B1's response time (3 ms for the sample's 15 ms).
+    pulse_period: quantity(TIME, gt=0, le=0.05) = 0.003
+    noise: quantity(DIMENSIONLESS, ge=0, le=1) = 0.05
 
 
 class OneWayModel(Section):
@@ -229,14 +245,17 @@ class OneWayModel(Section):
 
 # The simulation parameters no data sheet gives, each with a plausible range (low, high) in the
 # key's own unit; `krlgen verify --model-uncertainty` draws them per trial. Where each range comes
-# from is in docs/cell-file.md (`simulation.uncertainty`). The E1-calibrated thresholds are not
-# here: E1 pins them.
+# from is in docs/cell-file.md (`simulation.uncertainty`).
 MODEL_UNCERTAINTY: dict[str, tuple[float, float]] = {
-    "b1.spot_radius": (2.5, 8.0),  # mm: an IR spot of 5..16 mm across at 80 mm
-    "b1.reflectivity_black_tape": (0.1, 0.4),  # black textile tape, against white paper
-    "b1.reflectivity_white_pvc": (0.7, 1.0),
-    "b1.reflectivity_coloured_bundle": (0.3, 0.8),
-    "b1.jitter": (0.05, 0.3),
+    "b1.spot_diameter_far": (6.0, 20.0),  # mm at range_max: miniature IR diffuse sensors
+    "b1.remission_black_tape": (0.2, 0.5),  # dark in the infrared: skill.md's "strongly"
+    "b1.gain_black_tape": (0.93, 1.06),  # where E1 still holds (docs/experiments.md)
+    "b1.remission_white_pvc": (0.8, 0.92),
+    "b1.remission_coloured_bundle": (0.7, 0.88),  # between black (worst) and white
+    "b1.colour_spread": (0.05, 0.3),
+    "b1.noise": (0.02, 0.1),
+    "b1.hysteresis": (0.05, 0.25),
+    "b1.pulse_period": (0.001, 0.005),  # s; 3 pulses within the data sheet's 15 ms
     "input_delay": (0.001, 0.005),  # s
     "jaw_friction": (0.6, 1.5),  # the capture range E1 pins least
 }
@@ -350,6 +369,12 @@ class Cell(Section):
         return self.barriers.b1.range_max - self.jaw_reach - self.cable.diameter / 2
 
     @property
+    def scan_distance(self) -> float:
+        """d: from B1's lens at the start to the nominal cable's axis, along the feed (mm)."""
+        f, s = self.gallows.fixture, self.skill.start
+        return _dot((f.x - s.x, f.y - s.y, 0.0), self.xi) - self.barriers.b1.offset.xi
+
+    @property
     def thick_cable(self) -> float:
         """The diameter of the cable of fault cable_too_thick (mm): by default 1.5 x the aperture."""
         diameter = self.faults.cable_too_thick.diameter
@@ -362,6 +387,11 @@ class Cell(Section):
     @property
     def xi(self) -> tuple[float, float, float]:
         return _unit(self.skill.feed_direction)
+
+
+def _ring_capacity(ring: float, wire_diameter: float) -> int:
+    """How many wires of `wire_diameter` fit side by side on a ring of radius `ring`."""
+    return int(math.pi / math.asin(min(1.0, wire_diameter / (2 * ring))) + 1e-9)
 
 
 def _unit(v: list[float]) -> tuple[float, float, float]:
@@ -601,12 +631,41 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
             f"on profile {profile} ({facts.timers} timers)",
         )
 
+    cable = cell.cable
+    if cable.wires > 1:
+        if cable.wire_diameter is None:
+            add(("cable", "wires"), f"a bundle of {cable.wires} wires needs cable.wire_diameter")
+        elif cable.wire_diameter >= cable.diameter:
+            add(
+                ("cable", "wire_diameter"),
+                f"{cable.wire_diameter:g} mm: a single wire must be thinner than the "
+                f"{cable.diameter:g} mm bundle",
+            )
+        else:
+            ring = (cable.diameter - cable.wire_diameter) / 2
+            if _ring_capacity(ring, cable.wire_diameter) < cable.wires:
+                add(
+                    ("cable", "wires"),
+                    f"{cable.wires} wires of {cable.wire_diameter:g} mm do not fit side by side "
+                    f"in a {cable.diameter:g} mm bundle (at most "
+                    f"{_ring_capacity(ring, cable.wire_diameter)})",
+                )
+
     sim = cell.simulation
-    if sim.b1.threshold_off >= sim.b1.threshold_on:
+    if (
+        "pulse_period" in sim.b1.model_fields_set
+        and sim.b1.pulses * sim.b1.pulse_period > cell.barriers.b1.response_time + 1e-9
+    ):
         add(
-            ("simulation", "b1", "threshold_off"),
-            f"{sim.b1.threshold_off:g} must be below "
-            f"threshold_on {sim.b1.threshold_on:g} (the hysteresis)",
+            ("simulation", "b1", "pulse_period"),
+            f"{sim.b1.pulses} pulses of {sim.b1.pulse_period * 1000:g} ms take longer than "
+            f"B1's response time of {cell.barriers.b1.response_time * 1000:g} ms",
+        )
+    if sim.b1.spot_diameter_far < sim.b1.spot_diameter_lens:
+        add(
+            ("simulation", "b1", "spot_diameter_far"),
+            f"{sim.b1.spot_diameter_far:g} mm is smaller than the spot at the lens "
+            f"({sim.b1.spot_diameter_lens:g} mm): a diffuse sensor's beam diverges",
         )
     if sim.b2.blocked_share_off >= sim.b2.blocked_share_on:
         add(

@@ -25,10 +25,10 @@ def test_each_trial_draws_every_uncertain_parameter_inside_its_range_the_same_fo
         assert low <= value <= high
 
 
-def test_only_the_cables_own_reflectivity_is_drawn_and_a_varied_key_is_not():
+def test_only_the_cables_own_remission_is_drawn_and_a_varied_key_is_not():
     drawn = draw(CELL, 1, 0, 0, fixed={"simulation.jaw_friction": 1.0})
-    assert "simulation.b1.reflectivity_black_tape" in drawn  # the sample's cable is black
-    assert "simulation.b1.reflectivity_white_pvc" not in drawn
+    assert "simulation.b1.remission_black_tape" in drawn  # the sample's cable is black
+    assert "simulation.b1.remission_white_pvc" not in drawn
     assert "simulation.jaw_friction" not in drawn
     # the other keys keep their draws when one is fixed: each key has its place in the stream
     free = draw(CELL, 1, 0, 0)
@@ -64,8 +64,8 @@ def test_a_sweep_with_model_uncertainty_says_which_parameter_moves_s_most(tmp_pa
     effects = [abs(r["effect"] or 0.0) for r in table["parameters"]]
     assert effects == sorted(effects, reverse=True)
     assert {r["key"] for r in table["parameters"]} == {
-        f"simulation.{k}" for k in MODEL_UNCERTAINTY if not k.startswith("b1.reflectivity_")
-    } | {"simulation.b1.reflectivity_black_tape"}
+        f"simulation.{k}" for k in MODEL_UNCERTAINTY if not k.startswith("b1.remission_")
+    } | {"simulation.b1.remission_black_tape"}
     text = run_cli(*args[:-1], "--model-uncertainty").stdout
     assert "  model: simulation." in text
 
@@ -81,9 +81,13 @@ def test_faults_all_refuses_model_uncertainty(tmp_path, run_cli):
 @pytest.mark.parametrize(
     "ranges, key, fragment",
     [
-        ("{b1.spot_radius: [9, 3]}", "b1.spot_radius", "must start with its low end"),
+        ("{b1.spot_diameter_far: [9, 3]}", "b1.spot_diameter_far", "must start with its low end"),
         ("{b1.nonsense: [1, 2]}", "b1.nonsense", "is no number of the simulation section"),
-        ("{b1.spot_radius: [0, 3]}", "b1.spot_radius", "0 is not a value b1.spot_radius may take"),
+        (
+            "{b1.spot_diameter_far: [0, 3]}",
+            "b1.spot_diameter_far",
+            "0 is not a value b1.spot_diameter_far may take",
+        ),
     ],
     ids=["high before low", "no such key", "outside the key's own bounds"],
 )

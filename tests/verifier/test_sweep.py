@@ -183,12 +183,13 @@ def test_trials_meet_the_12_ms_tick_at_every_phase(built):
     assert thirds == {0, 1, 2}
 
 
-def test_the_reflectivity_varies_from_trial_to_trial():
+def test_the_remission_varies_from_trial_to_trial():
     from verifier.cell.physical_cell import CellSim
     from verifier.trial.verify import sim_parameters
 
     seen = set()
     for seed in (1, 2):
         with CellSim(CELL, seed, with_cable=False, **sim_parameters(CELL)) as sim:
-            seen.add(round(sim.reflectivity, 6))
-    assert len(seen) == 2 and all(0.15 < r < 0.35 for r in seen)
+            seen.add(round(sim.remission, 6))
+    nominal = CELL.simulation.b1.remission_black_tape
+    assert len(seen) == 2 and all(0.8 * nominal < r < 1.2 * nominal for r in seen)

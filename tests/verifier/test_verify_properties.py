@@ -29,7 +29,7 @@ TRIAL_S = 0.5
 # The simulation section holds defaults the sample does not spell out; values there reach the
 # physical cell's models, so they are worth mutating too.
 SIMULATION = {
-    "b1": {"spot_radius": "4 mm", "threshold_on": 0.1, "jitter": 0.15, "near_factor": 0.7},
+    "b1": {"spot_diameter_far": "12 mm", "gain_black_tape": 1.0, "noise": 0.05, "pulses": 3},
     "b2": {"beam_diameter": "1.6 mm", "rays": 5, "blocked_share_off": 0.3},
     "input_delay": "2 ms",
     "cable_links": 20,

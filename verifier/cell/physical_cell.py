@@ -27,13 +27,16 @@ from krlgen.model.frames import Frame, abc_from_matrix
 from krlgen.model.robot import MODELS
 from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
 from verifier.cell.barriers import (
+    BundleCoverage,
     OneWayOptics,
     OneWaySwitching,
+    ReflexGain,
     ReflexOptics,
     ReflexSwitching,
-    SpotCoverage,
-    distance_factor,
+    bundle_wires,
+    coverage,
     reflex_bundle,
+    taught_sensitivity,
 )
 from verifier.cell.bullet import BulletClient, pb
 from verifier.cell.cable import CABLE_GROUP, SOLID_GROUP, Cable, CableModel, CableShape, settle
@@ -175,17 +178,38 @@ class CellSim:
         self._sight = np.array(geometry.sight_tool)
         b1 = cell.barriers.b1
         up = self._r0.T @ np.array([0.0, 0.0, 1.0])
-        self._bundle = reflex_bundle(reflex.spot_radius_mm, self._sight, up) * MM
+        self._range = (b1.range_min, b1.range_max)
+        # The rays find the cable anywhere in the spot at B1's far limit; the light is then the
+        # spot's coverage at the distance where they hit.
+        far_spot = reflex.spot_radius_mm(b1.range_max, b1.range_max)
+        self._bundle = reflex_bundle(far_spot, self._sight, up) * MM
         side = np.cross(self._sight, up)
         self._side = side / np.linalg.norm(side)  # across the line of sight, horizontal
-        self._coverage = SpotCoverage(reflex.spot_radius_mm, c.diameter)
+        self._diameter_mm = c.diameter
         self._cable_radius_m = c.diameter / 2 * MM
-        # This cable's surface: the nominal reflectivity, varied from cable to cable.
-        spread = reflex.reflectivity_spread * float(
-            np.random.default_rng([seed, 2]).standard_normal()
+        # This cable's surface: the nominal remission, varied from cable to cable.
+        spread = reflex.remission_spread * float(np.random.default_rng([seed, 2]).standard_normal())
+        self.remission = reflex.remission[c.surface] * max(0.2, 1.0 + spread)
+        self.gain = ReflexGain(reflex, *self._range)
+        # A bundle's single wires, each sheath its own colour, turned about the bundle's axis
+        # as this cable happens to hang at the grasp height.
+        self.wires = None
+        if c.wires > 1:
+            draws = np.random.default_rng([seed, 3])
+            twist = float(draws.uniform(0.0, 2 * math.pi / c.wires))
+            colours = draws.uniform(-1.0, 1.0, c.wires) * reflex.colour_spread + 1.0
+            self.wires = bundle_wires(
+                c.wires, c.wire_diameter, c.diameter, twist, list(self.remission * colours)
+            )
+            self._bundles: dict[int, BundleCoverage] = {}
+        # Set at commissioning on the cell's nominal cable (not this trial's draw of it) at the
+        # scan distance: the technician taught one cable, the trials meet many.
+        self.sensitivity = taught_sensitivity(
+            reflex,
+            self.gain,
+            cell.cable,
+            cell.scan_distance,
         )
-        self.reflectivity = reflex.reflectivity[c.surface] * max(0.2, 1.0 + spread)
-        self._range = (b1.range_min, b1.range_max)
         n = one_way.rays
         spread = np.linspace(-0.5, 0.5, n) * one_way.beam_diameter_mm if n > 1 else np.zeros(1)
         reach = self.gripper.aperture_m / 2 + 0.001
@@ -224,7 +248,8 @@ class CellSim:
         self._axes = None if axes is None else tuple(axes)
         self._joints_now = joints
         rng = np.random.default_rng([self.seed, 1])
-        self.b1 = ReflexSwitching(self.reflex, self.cell.barriers.b1.response_time, rng)
+        self.b1 = ReflexSwitching(self.reflex, rng)
+        self._seen_before: tuple | None = None  # the cable in B1's spot at the last step
         self.b2 = OneWaySwitching(self.one_way, self.cell.barriers.b2.response_time)
         self.switches: list[tuple[str, float, bool]] = []  # (barrier, time_s, detects)
         # Per physics step: time, B1's light, B1's output, B2's covered share, B2's output.
@@ -339,25 +364,35 @@ class CellSim:
             collisionFilterMask=CABLE_GROUP,
         )
         body = self.cable.body if self.cable is not None else None  # no cable: no hits
-        light = self._reflex_light([hit for hit in hits[:7] if hit[0] == body], r, p)
+        seen = self._cable_in_spot([hit for hit in hits[:7] if hit[0] == body], r, p)
         beam = hits[7:]
         covered = sum(1 for hit in beam if hit[0] == body) / len(beam)
         dt = self.physics.dt_s
-        for name, switch in (
-            ("B1", self.b1.sample(self.time_s, dt, light)),
-            ("B2", self.b2.sample(self.time_s, covered)),
-        ):
-            if switch is not None:
-                self.switches.append((name, switch.time_s, switch.value))
-        self.trace.append((self.time_s, light, self.b1.on, covered, self.b2.on))
+        before = self._seen_before if self._seen_before is not None else seen
 
-    def _reflex_light(self, hits: list, r: np.ndarray, p: np.ndarray) -> float:
-        """B1's returned light from the rays that hit the cable: the cable's axis lies one radius
-        behind each hit point along its surface normal, which places it in the spot; the light is
-        then the spot's Lambertian coverage at that offset (SpotCoverage) x reflectivity x the
-        distance factor."""
+        def light_at(u: float) -> float:
+            """B1's excess gain at the share `u` of this step: the cable's place in the spot
+            moves evenly from the last step's to this one's (a pulse comes every few ms, the
+            light of a laser spot changes within less than a millimetre)."""
+            if seen is None:
+                return 0.0
+            offset = before[0] + (seen[0] - before[0]) * u
+            return self._light(offset, before[1] + (seen[1] - before[1]) * u)
+
+        for switch in self.b1.sample(self.time_s, dt, light_at):
+            self.switches.append(("B1", switch.time_s, switch.value))
+        self._seen_before = seen
+        switch = self.b2.sample(self.time_s, covered)
+        if switch is not None:
+            self.switches.append(("B2", switch.time_s, switch.value))
+        self.trace.append((self.time_s, light_at(1.0), self.b1.on, covered, self.b2.on))
+
+    def _cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
+        """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
+        across the line of sight, the distance of its front), mm; None where no ray hits. The
+        cable's axis lies one radius behind each hit point along its surface normal."""
         if not hits:
-            return 0.0
+            return None
         lens = r @ self._lens + p
         sight = r @ self._sight
         side = r @ self._side
@@ -367,10 +402,21 @@ class CellSim:
             axis = point - self._cable_radius_m * normal
             offsets.append(float(np.dot(axis - lens, side)))
             depths.append(float(np.dot(point - lens, sight)))
-        offset_mm = sum(offsets) / len(offsets) / MM
-        d_mm = min(depths) / MM
-        factor = distance_factor(d_mm, *self._range, self.reflex)
-        return self.reflectivity * factor * self._coverage(offset_mm)
+        return sum(offsets) / len(offsets) / MM, min(depths) / MM
+
+    def _light(self, offset_mm: float, d_mm: float) -> float:
+        """B1's excess gain for the cable `offset_mm` beside the spot's centre with its front
+        `d_mm` away: the spot's Lambertian coverage (one round surface, or a bundle's wires)
+        through B1's gain (ReflexGain) at the taught sensitivity."""
+        spot = self.reflex.spot_radius_mm(d_mm, self._range[1])
+        if self.wires is None:
+            light = self.remission * coverage(spot, self._diameter_mm)(offset_mm)
+        else:
+            key = max(1, round(spot * 10))  # the spot to 0.1 mm, as `coverage`
+            if key not in self._bundles:
+                self._bundles[key] = BundleCoverage(key / 10, self.wires)
+            light = self._bundles[key](offset_mm)
+        return self.sensitivity * self.gain(1.0, light, d_mm)
 
     def _watch_contacts(self) -> None:
         if self.cable is None:

@@ -57,7 +57,8 @@ def cell_with(cell: Cell, changes: dict[str, object]) -> Cell:
 
     from krlgen.model.cell import consistency_problems
 
-    data = cell.model_dump(exclude_none=True)
+    # Only what the cell file said: a default stays a default (a laser B1 keeps its own spot)
+    data = cell.model_dump(exclude_none=True, exclude_unset=True)
     for path, value in changes.items():
         node = data
         parts = path.split(".")
@@ -110,9 +111,15 @@ class Condition:
         cycle = [r.cycle_time_s for r in done if r.cycle_time_s is not None]
 
         def stats(values: list[float]) -> dict:
+            # mean: the bias (a scan's latency shifts it along the scan, a scan back the other
+            # way); mean_abs: how far off a grasp is on average, whichever way it scanned
             if not values:
-                return {"mean": None, "worst": None}
-            return {"mean": float(np.mean(values)), "worst": float(np.max(np.abs(values)))}
+                return {"mean": None, "mean_abs": None, "worst": None}
+            return {
+                "mean": float(np.mean(values)),
+                "mean_abs": float(np.mean(np.abs(values))),
+                "worst": float(np.max(np.abs(values))),
+            }
 
         return {
             "vary": self.vary,

@@ -32,8 +32,10 @@ def draw(cell: Cell, sweep_seed: int, condition: int, trial: int, fixed=()) -> d
 
 
 def _other_surface(key: str, cell: Cell) -> bool:
-    """A reflectivity of a surface the cell's cable does not have: it cannot move anything."""
-    return key.startswith("b1.reflectivity_") and key != f"b1.reflectivity_{cell.cable.surface}"
+    """A remission of a surface the cell's cable does not have: it cannot move anything. Black
+    tape's always can: with E1's calibration (b1.gain_black_tape) it sets B1's gain."""
+    own = (f"b1.remission_{cell.cable.surface}", "b1.remission_black_tape")
+    return key.startswith("b1.remission_") and key not in own
 
 
 def sensitivity(cell: Cell, results: list) -> dict:

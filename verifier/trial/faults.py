@@ -294,7 +294,9 @@ class ThickCable(Fault):
 
     def physical_cell(self, cell):
         return cell.model_copy(
-            update={"cable": cell.cable.model_copy(update={"diameter": self.diameter_mm})}
+            update={
+                "cable": cell.cable.model_copy(update={"diameter": self.diameter_mm, "wires": 1})
+            }
         )
 
 

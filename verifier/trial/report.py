@@ -114,8 +114,8 @@ class TrialRecorder:
         self._sim = sim
         if sim is not None:
             self.thresholds = {
-                "b1_on": sim.reflex.threshold_on,
-                "b1_off": sim.reflex.threshold_off,
+                "b1_on": 1.0,  # the trace holds B1's excess gain
+                "b1_off": 1.0 - sim.reflex.hysteresis,
                 "b2_on": sim.one_way.blocked_share_on,
                 "b2_off": sim.one_way.blocked_share_off,
             }
@@ -360,7 +360,7 @@ def timeline_figure(verdict: Verdict, recorder: TrialRecorder):
 
     # B1 and B2 as the sensors see them: the signal, the thresholds, the output (shaded).
     trace = np.array(recorder.trace).reshape(-1, 5)
-    b1_light.plot(trace[:, 0], trace[:, 1], color="tab:orange", lw=1, label="B1 light")
+    b1_light.plot(trace[:, 0], trace[:, 1], color="tab:orange", lw=1, label="B1 excess gain")
     b2_beam.plot(trace[:, 0], trace[:, 3], color="tab:green", lw=1, label="B2 beam covered")
     for axes, name, on, off in (
         (b1_light, "B1", "b1_on", "b1_off"),
@@ -374,7 +374,7 @@ def timeline_figure(verdict: Verdict, recorder: TrialRecorder):
         ):
             axes.axvspan(begin, end, color="tab:red", alpha=0.15, lw=0)
         axes.legend(loc="center left", fontsize=7)
-    b1_light.set_ylabel("B1 (sensor)\nlight")
+    b1_light.set_ylabel("B1 (sensor)\nexcess gain")
     b2_beam.set_ylabel("B2 (sensor)\nshare blocked")
     b2_beam.set_ylim(-0.05, 1.05)
 
@@ -568,7 +568,12 @@ def write_sweep_pictures(folder: Path, conditions) -> list[Path]:
         axis.set_xlabel(f"grasp error along {key} (mm)")
         axis.axvline(0.0, color="black", linewidth=0.8)
     axes[0].set_ylabel("trials")
-    axes[0].legend(fontsize=8)
+    if axes[0].get_legend_handles_labels()[1]:  # no trial picked anything: nothing to name
+        axes[0].legend(fontsize=8)
+    else:
+        axes[0].text(
+            0.5, 0.5, "no trial picked the cable", transform=axes[0].transAxes, ha="center"
+        )
     fig.tight_layout()
     errors = folder / "errors.png"
     fig.savefig(errors)

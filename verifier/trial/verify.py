@@ -8,6 +8,7 @@ cell when the program has ended (verifier.trial.verdict).
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -120,7 +121,8 @@ def trial(
     for fault in faults:
         physical = fault.physical_cell(physical)
     with_cable = all(fault.with_cable for fault in faults)
-    with CellSim(physical, seed, gui=gui, with_cable=with_cable, **sim_parameters(physical)) as sim:
+    parameters = sim_parameters(physical, taught=cell)
+    with CellSim(physical, seed, gui=gui, with_cable=with_cable, **parameters) as sim:
         controller = Controller(
             tree,
             axes=sim.start_axes,
@@ -152,30 +154,59 @@ def trial(
     return verdict
 
 
-def sim_parameters(cell: Cell) -> dict:
-    """The physical cell's model parameters from the cell file's `simulation` section."""
-    from verifier.cell.barriers import OneWayOptics, ReflexOptics
+def sim_parameters(cell: Cell, taught: Cell | None = None) -> dict:
+    """The physical cell's model parameters from the cell file's `simulation` section; B1's
+    sensitivity taught on `taught`'s cable (the nominal cell's, where a fault changed `cell`'s)."""
+    from verifier.cell.barriers import (
+        PULSE_SHARE,
+        SPOTS,
+        WHITE_CARD,
+        OneWayOptics,
+        ReflexGain,
+        ReflexOptics,
+        taught_sensitivity,
+    )
     from verifier.cell.cable import CableModel
     from verifier.cell.gripper import GripperBuild
 
     b1, b2 = cell.simulation.b1, cell.simulation.b2
+    given = b1.model_fields_set
+    lens, far = SPOTS[cell.barriers.b1.light]
+    if "spot_diameter_lens" in given or cell.barriers.b1.light == "infrared":
+        lens = b1.spot_diameter_lens
+    if "spot_diameter_far" in given or cell.barriers.b1.light == "infrared":
+        far = b1.spot_diameter_far
+    period = b1.pulse_period
+    if "pulse_period" not in given:
+        period = PULSE_SHARE * cell.barriers.b1.response_time
+    reflex = ReflexOptics(
+        remission={
+            "black_tape": b1.remission_black_tape,
+            "coloured_bundle": b1.remission_coloured_bundle,
+            "white_pvc": b1.remission_white_pvc,
+        },
+        remission_spread=b1.remission_spread,
+        colour_spread=b1.colour_spread,
+        spot_diameter_lens_mm=lens,
+        spot_diameter_far_mm=far,
+        gain_max=WHITE_CARD * b1.gain_black_tape / b1.remission_black_tape,
+        sensitivity=None if b1.sensitivity == "taught" else b1.sensitivity,
+        teach_reserve=b1.teach_reserve,
+        hysteresis=b1.hysteresis,
+        pulses=b1.pulses,
+        pulse_period_s=period,
+        noise=b1.noise,
+    )
+    taught = taught or cell
+    gain = ReflexGain(reflex, taught.barriers.b1.range_min, taught.barriers.b1.range_max)
+    sensitivity = taught_sensitivity(
+        reflex,
+        gain,
+        taught.cable,
+        taught.scan_distance,
+    )
     return {
-        "reflex": ReflexOptics(
-            reflectivity={
-                "black_tape": b1.reflectivity_black_tape,
-                "coloured_bundle": b1.reflectivity_coloured_bundle,
-                "white_pvc": b1.reflectivity_white_pvc,
-            },
-            reflectivity_spread=b1.reflectivity_spread,
-            spot_radius_mm=b1.spot_radius,
-            threshold_on=b1.threshold_on,
-            threshold_off=b1.threshold_off,
-            near_factor=b1.near_factor,
-            far_factor=b1.far_factor,
-            fixed_share=b1.fixed_share,
-            nominal_margin=b1.nominal_margin,
-            jitter=b1.jitter,
-        ),
+        "reflex": replace(reflex, sensitivity=sensitivity),
         "one_way": OneWayOptics(
             beam_diameter_mm=b2.beam_diameter,
             rays=b2.rays,

@@ -1,0 +1,89 @@
+# The paper's cell with cable form C and a laser B1 (not in the paper's experiments): a laser
+# reflex barrier's small spot can fall between the single wires of the bundle, where the
+# infrared spot of cable_c.yaml covers several of them. Scan distance d = 0.08 m.
+# Units: every quantity says its unit; a bare number is read in the unit docs/cell-file.md lists.
+
+robot:
+  model: KR 15
+  controller: KR C1
+  kss_profile: krc1
+  base: {x: 1000 mm, y: -250 mm, z: 0 mm, a: 0 deg, b: 0 deg, c: 0 deg}   # $BASE of the gallows area, in $WORLD
+  tool: {x: 0 mm, y: 0 mm, z: 200 mm, a: 0 deg, b: 0 deg, c: 0 deg}      # $TOOL: TCP in the middle of the prism
+
+io:
+  gripper_open_out: 9        # $OUT: valve that opens the jaws
+  gripper_close_out: 10      # $OUT: valve that closes the jaws
+  b1_in: 17                  # $IN: B1, reflex barrier on top of the gripper
+  b2_in: 18                  # $IN: B2, one-way barrier between the jaws
+  b1_active: high            # the input is TRUE while the barrier detects the cable
+  b2_active: high
+
+gripper:
+  aperture: 20 mm
+  jaw_shape: prism
+  jaw_depth: 40 mm
+  closing_time: 0.15 s
+  force_limit: 20 N
+
+barriers:
+  b1:
+    offset: {eta: 30 mm, xi: -10 mm, z: 45 mm}   # B1's lens from the TCP; eta is the paper's Delta_Gripper
+    alpha: 2 deg                                 # B1's axis against the feed direction
+    range_min: 15 mm
+    range_max: 100 mm
+    response_time: 1 ms      # a laser diffuse sensor's, against the infrared one's 15 ms
+    light: laser             # its spot: about 1 mm at the lens, 1.5 mm at range_max
+  b2:
+    offset_xi: 0 mm          # the beam crosses the TCP
+    response_time: 1 ms
+
+skill:
+  name: PICK_DLO
+  comment: Pick up cable form C at the gallows
+  start: {x: 80 mm, y: 70 mm, z: 800 mm, a: 0 deg, b: 90 deg, c: 0 deg}   # in $BASE; 0.3 m below the plug
+  scan_direction: [0, 1, 0]  # eta, base frame
+  feed_direction: [1, 0, 0]  # xi, base frame
+  v_scan: 0.2 m/s
+  v_feed: 0.1 m/s
+  v_move: 0.25 m/s
+  acc_path: 2.0 m/s^2
+  vel_ori: 90 deg/s
+  max_scan_length: 300 mm
+  d_max: 60 mm               # rescan step; the jaw tips reach 30 mm ahead of B1, so at most 63.5 mm
+  delta_s_max: 19 mm
+  rescans: 2
+  retries: 2
+  retry_feed_scale: 0.5
+  max_feed_length: 150 mm
+  guard_timer: 1
+  guard_margin: 40 ms
+  interrupts: {b1_begin: 21, b1_end: 22, b2_begin: 23, b2_end: 24, too_large: 25}
+
+gallows:
+  fixture: {x: 150 mm, y: 250 mm, z: 1100 mm}          # where the main plug hangs, in $BASE
+  fixture_tolerance: {x: 10 mm, y: 10 mm, z: 5 mm}     # how well that is known (+/-)
+
+cable:
+  form: C (bundle of coloured wires)
+  length: 700 mm
+  diameter: 12 mm
+  mass_per_length: 0.2 kg/m
+  surface: coloured_bundle
+  wires: 6                   # side by side around the bundle, with 0.75 mm gaps between them
+  wire_diameter: 3.5 mm
+  rest_bend: 40 deg          # plastic bend along the whole length
+  bend_uncertainty: 15 deg   # +/- spread of that bend from cable to cable
+  bending_stiffness: 0.02 N*m^2
+
+simulation:
+  uncertainty:               # the infrared defaults, with a laser's spot and pulse rate
+    b1.spot_diameter_far: [1.0, 3.0]
+    b1.remission_black_tape: [0.2, 0.5]
+    b1.gain_black_tape: [0.93, 1.06]
+    b1.remission_coloured_bundle: [0.7, 0.88]
+    b1.colour_spread: [0.05, 0.3]
+    b1.noise: [0.02, 0.1]
+    b1.hysteresis: [0.05, 0.25]
+    b1.pulse_period: [0.0001, 0.0003]
+    input_delay: [0.001, 0.005]
+    jaw_friction: [0.6, 1.5]
