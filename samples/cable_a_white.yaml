@@ -48,7 +48,7 @@ skill:
   vel_ori: 90 deg/s
   max_scan_length: 300 mm
   d_max: 60 mm               # rescan step; the jaw tips reach 30 mm ahead of B1, so at most 63.5 mm
-  delta_s_max: 19 mm
+  delta_s_max: 15 mm         # B1's pulse of a black cable as wide as the aperture (docs/cell-file.md)
   rescans: 2
   retries: 2
   retry_feed_scale: 0.5

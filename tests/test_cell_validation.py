@@ -122,7 +122,7 @@ BAD_CELLS = [
     ),
     (
         "delta_s_max not below the aperture",
-        "delta_s_max: 19 mm",
+        "delta_s_max: 15 mm",
         "delta_s_max: 20 mm",
         "skill.delta_s_max",
         "20 mm must be smaller than the jaw aperture 20 mm",

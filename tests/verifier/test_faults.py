@@ -164,8 +164,11 @@ def test_b1_latched_on_trips_the_too_large_guard_during_the_scan(program):
     (begin,) = times(verdict, "interrupt", number=B1_BEGIN)
     (guard,) = times(verdict, "interrupt", number=TOO_LARGE)
     assert times(verdict, "interrupt", number=B1_END) == []
-    # The guard's time: DS_MAX at v_S and the margin for detection, to a tick or two.
-    guard_s = CELL.skill.delta_s_max / 1000 / CELL.skill.v_scan + CELL.skill.guard_margin
+    # The guard's time: DS_MAX and one cycle's latch at v_S, and the margin for detection, to a
+    # tick or two.
+    latch_mm = CELL.skill.v_scan * 1000 * 0.012
+    travel_mm = CELL.skill.delta_s_max + latch_mm
+    guard_s = travel_mm / 1000 / CELL.skill.v_scan + CELL.skill.guard_margin
     assert guard - begin == pytest.approx(guard_s, abs=0.025)
     assert handled
 
@@ -280,7 +283,7 @@ def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(e
 
 
 @pytest.mark.slow
-def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every_fault):
+def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every_fault, built):
     # Every executable line of PICK_DLO.src, each branch of the error handling included, runs
     # in one fault's trial or another (the faults that pick the cable run the happy path), but
     # the too-large check's confirming pass: at the sample's 0.2 m/s no fault gives B1 a pulse

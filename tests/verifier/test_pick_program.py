@@ -92,19 +92,19 @@ def test_an_object_wider_than_delta_s_max_is_too_large(tmp_path):
 def test_a_pulse_the_latch_cannot_judge_is_measured_again_slowly_and_a_cable_that_fits_is_taken(
     tmp_path,
 ):
-    # The ideal cell's pulse is the cable plus its 2 mm spot: 18.5 mm for a 16.5 mm cable, below
-    # DS_MAX (19 mm). At 0.8 m/s $POS_INT is latched in steps of 9.6 mm, so the scan measures
-    # 9.6 or 19.2 mm: the second would have been refused before the check knew the latch.
-    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=16.5), v_scan=0.8)
+    # The ideal cell's pulse is the cable plus its 2 mm spot: 14.5 mm for a 12.5 mm cable, below
+    # DS_MAX (15 mm). At 0.6 m/s $POS_INT is latched in steps of 7.2 mm, so the scan measures
+    # 14.4 or 21.6 mm: the second would have been refused before the check knew the latch.
+    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=12.5), v_scan=0.6)
     assert data(controller, "PICK_RESULT") == 1
     confirmed = data(controller, "DS_CONFIRM")
-    assert abs(confirmed - 18.5) <= 1000 * data(controller, "V_CONFIRM") * 0.012 + 1e-6
+    assert abs(confirmed - 14.5) <= 1000 * data(controller, "V_CONFIRM") * 0.012 + 1e-6
 
 
 def test_a_pulse_the_latch_cannot_judge_is_refused_when_the_slow_pass_finds_it_too_wide(tmp_path):
-    # 22 mm + 2 mm spot: the fast scan latches 19.2 (within DS_MAX + one step) or 28.8 mm; the
-    # confirming pass measures 24 mm and refuses it.
-    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=22.0), v_scan=0.8)
+    # 18 mm + 2 mm spot: the fast scan latches 14.4 or 21.6 mm, both within one step of DS_MAX;
+    # the confirming pass measures 20 mm and refuses it.
+    controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=18.0), v_scan=0.6)
     assert data(controller, "PICK_RESULT") == 3
     assert data(controller, "DS_CONFIRM") > data(controller, "DS_MAX")
 
