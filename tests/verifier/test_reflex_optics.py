@@ -147,3 +147,23 @@ def test_one_wire_is_the_round_cable():
         one, round_cable = BundleCoverage(spot, wires), coverage(spot, 13.0)
         for y in (0.0, 3.0, 7.0):
             assert one(y) == pytest.approx(round_cable(y), abs=0.01)
+
+
+def test_black_tapes_light_is_what_e1_pins_whatever_its_remission():
+    # E1 pins B1's gain on black tape (gain_black_tape); the tape's remission, a plausible range,
+    # then sets the gain of every other surface, and leaves black tape's light alone.
+    from verifier.experiments.sweep import cell_with
+    from verifier.trial.verify import sim_parameters
+
+    cell = load_cell(SAMPLES / "cell.yaml")
+    lights = {}
+    for remission in (0.2, 0.35, 0.5):
+        varied = cell_with(cell, {"simulation.b1.remission_black_tape": remission})
+        optics = sim_parameters(varied)["reflex"]
+        gain = ReflexGain(optics, 15.0, 100.0)
+        lights[remission] = (gain(remission, 0.9, 73.5), gain(0.88, 0.9, 73.5))
+    black = [b for b, _ in lights.values()]
+    white = [w for _, w in lights.values()]
+    # to within 1 %: B1's gain also sets, through range_min, how the fields overlap
+    assert max(black) / min(black) < 1.01
+    assert white[0] > white[1] > white[2]  # a darker black tape means a more sensitive B1

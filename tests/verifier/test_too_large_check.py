@@ -45,9 +45,8 @@ def test_a_cable_that_fits_is_not_refused_at_any_scan_velocity(white, v_scan):
     for verdict in trials(white, v_scan, range(1, 7)):
         assert verdict.error is None
         if verdict.program_result == RES_TOO_LARGE:
-            # only a cable that a failed grasp set swinging: the slow pass meets it moving along
-            tried = [s for s in verdict.steps if s["step"] == "close the gripper"]
-            assert tried, f"seed {verdict.seed}: refused on its first scan"
+            # only a cable that a failed try set swinging: the slow pass meets it moving along
+            assert verdict.tries > 1, f"seed {verdict.seed}: refused in its first try"
 
 
 @pytest.mark.slow
@@ -55,4 +54,4 @@ def test_a_cable_that_fits_is_not_refused_at_any_scan_velocity(white, v_scan):
 def test_a_cable_thicker_than_the_aperture_is_refused_at_every_scan_velocity(white, v_scan):
     for verdict in trials(white, v_scan, range(1, 4), faults=("cable_too_thick",)):
         assert verdict.program_result == RES_TOO_LARGE, verdict.seed
-        assert not [s for s in verdict.steps if s["step"] == "close the gripper"]
+        assert verdict.tries == 1  # refused at once, never gripped

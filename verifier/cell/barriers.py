@@ -70,7 +70,7 @@ class ReflexOptics:
 def _overlap(separation_mm: float, radius_mm: float) -> float:
     """The share of the emitter's spot inside the receiver's field: two discs of `radius_mm`
     whose centres lie `separation_mm` apart (emitter and receiver side by side, axes parallel)."""
-    u = separation_mm / (2 * radius_mm)
+    u = max(0.0, separation_mm) / (2 * radius_mm)
     if u >= 1.0:
         return 0.0
     return 2 / math.pi * (math.acos(u) - u * math.sqrt(1 - u * u))

@@ -31,6 +31,7 @@ class Verdict:
     max_contact_force_n: float
     seed: int
     error: dict | None = None  # a runtime error of the program
+    tries: int | None = None  # PICK_TRIES: the tries of the skill (1 + the grasp retries)
     steps: list[dict] = field(default_factory=list)
     events: list[dict] = field(default_factory=list)
     # With coverage: {file name: {line: times run}} (verifier.trial.coverage); None without.
@@ -126,6 +127,7 @@ def verdict_of(
         max_contact_force_n=grasp.max_contact_force_n,
         seed=seed,
         error=error,
+        tries=globals_.get("PICK_TRIES"),
         steps=steps_of(cell, result.events),
         events=result.events,
     )
