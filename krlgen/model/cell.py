@@ -174,7 +174,7 @@ class Skill(Section):
     vel_ori: quantity(ANGULAR_SPEED, gt=0, le=500) = 90.0
     max_scan_length: quantity(LENGTH, gt=0, le=3000) = 300.0
     d_max: quantity(LENGTH, gt=0, le=5000) = None  # None: the safe step (see Cell.d_max)
-    delta_s_max: quantity(LENGTH, gt=0, le=200) = 19.0
+    delta_s_max: quantity(LENGTH, gt=0, le=200) = 15.0  # docs/cell-file.md: why 15 mm
     rescans: Count = 2
     retries: Count = 2
     retry_feed_scale: quantity(DIMENSIONLESS, gt=0, lt=1) = 0.5
