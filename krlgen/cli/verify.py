@@ -18,7 +18,7 @@ from verifier.controller.values import KrlRuntimeError
 @click.command("verify")
 @click.argument("krc", default="KRC", required=False, metavar="[KRC/]")
 @options.cell("The cell to verify against (default: the one the manifest names).")
-@options.seed("Draws the cable's place and shape and the barriers' jitter.")
+@options.seed("Draws the cable's place, shape and surface, and B1's pulses and noise.")
 @options.as_json
 @click.option(
     "--report",

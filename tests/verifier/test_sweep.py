@@ -169,7 +169,7 @@ class _FirstSwitch:
 
 def test_trials_meet_the_12_ms_tick_at_every_phase(built):
     # The phase of B1's edge against the controller's tick is not drawn separately: the cable's
-    # place (fixture tolerance +/-10 mm, far more than v_S x 12 ms) and the barrier's jitter
+    # place (fixture tolerance +/-10 mm, far more than v_S x 12 ms) and B1's pulse phase and noise
     # draw it. This holds that: over a few seeds, the first edges fall into every third of a tick.
     from verifier.trial.verify import locate, trial
 

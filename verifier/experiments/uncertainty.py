@@ -3,7 +3,7 @@ parameters that no data sheet gives are drawn per trial from their plausible ran
 file's simulation.uncertainty), and a sweep's summary says how much each moves the rates.
 
 The draws come from their own seeded stream per trial, so the cable, the fixture and the
-barriers' jitter of a trial are the same with and without them. What a sweep cannot tell apart
+barriers' pulses and noise of a trial are the same with and without them. What a sweep cannot tell apart
 is written down: with N trials per condition, a parameter's effect is the S rate among the
 trials drawn in the upper third of its range minus that among the lower third, each third with
 its own Wilson interval; an effect inside both intervals is not shown to be one.
