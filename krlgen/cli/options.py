@@ -3,6 +3,8 @@ everywhere; the help says what the option means for that command."""
 
 from __future__ import annotations
 
+import math
+
 import click
 
 from krlgen.model.controllers import PROFILES
@@ -52,4 +54,46 @@ model_uncertainty = click.option(
     is_flag=True,
     help="Draw the model's uncertain parameters (the cell file's simulation.uncertainty) per "
     "trial, and say which of them moves the S rate most.",
+)
+
+
+# How the operator runs the program (the controller's modes, override and stops).
+mode = click.option(
+    "--mode",
+    type=click.Choice(["T1", "T2", "AUT", "EX"]),
+    default=None,
+    help="Operating mode ($MODE_OP): T1 limits the TCP and the flange to 250 mm/s. "
+    "Default: AUT (verify: the cell file's operation.mode).",
+)
+override = click.option(
+    "--override",
+    type=click.IntRange(0, 100),
+    default=None,
+    metavar="PERCENT",
+    help="Program override $OV_PRO, 0..100 % (default 100; verify: operation.override).",
+)
+
+
+def _stops(ctx, param, values):
+    stops = []
+    for text in values:
+        at, _, duration = text.partition(":")
+        try:
+            stop = (float(at), float(duration) if duration else 1.0)
+        except ValueError:
+            raise click.BadParameter(f"{text!r}: SECONDS or SECONDS:DURATION") from None
+        if not all(map(math.isfinite, stop)) or stop[0] < 0 or stop[1] <= 0:
+            raise click.BadParameter(f"{text!r}: a time of 0 s or more, a duration above 0 s")
+        stops.append(stop)
+    return tuple(stops)
+
+
+stop = click.option(
+    "--stop",
+    "stops",
+    multiple=True,
+    callback=_stops,
+    metavar="AT[:FOR]",
+    help="The operator stops the program AT seconds after its start and starts it again FOR "
+    "seconds later (default 1 s); repeatable. The robot brakes on its path and goes on from there.",
 )

@@ -42,6 +42,9 @@ from verifier.controller.values import KrlRuntimeError
 @options.profile
 @options.as_json
 @click.option("--trace", is_flag=True, help="Record every executed line (with --json).")
+@options.mode
+@options.override
+@options.stop
 def command(
     program: str,
     cell_file: str | None,
@@ -51,6 +54,9 @@ def command(
     profile: str,
     as_json: bool,
     trace: bool,
+    mode: str | None,
+    override: int | None,
+    stops: tuple[tuple[float, float], ...],
 ) -> None:
     """Run a KRL program (the files of its folder are loaded with it) on the controller model."""
     import json
@@ -73,7 +79,14 @@ def command(
             cell = load_cell(cell_file)
             if not values and path.stem.upper() == cell.skill.name.upper():
                 values = (cell.skill.v_scan, cell.skill.v_feed)
-        controller, result = run_program(path, values, changes, until_s, trace, HOME, profile, cell)
+        operation = {
+            "mode": mode or "AUT",
+            "override": 100 if override is None else override,
+            "operator_stops": tuple((at, at + duration) for at, duration in stops),
+        }
+        controller, result = run_program(
+            path, values, changes, until_s, trace, HOME, profile, cell, operation
+        )
     except InputError as exc:
         bad_input(exc, f"krlgen run: {program}: not run")
     except KinematicsError as exc:

@@ -33,17 +33,20 @@ def fault_names(values: tuple[str, ...]) -> tuple[str, ...] | None:
     return tuple(names)
 
 
-def verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage):
+def verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage, operation=None):
     """--faults all: each fault alone, once with `seed`, judged; exit 1 when one was not
     handled (a silent failure, a runtime error of the program, a result the fault does not
     allow, a crashed trial)."""
     import json
 
     from verifier.experiments.fault_runs import fault_table, run_every_fault
+    from verifier.experiments.sweep import cell_with
     from verifier.trial.verify import locate
 
     try:
         cell, folder, notes = locate(Path(krc), cell_file)
+        if operation:
+            cell = cell_with(cell, operation)
         trials = run_every_fault(cell, folder, seed, coverage=coverage)
     except InputError as exc:
         bad_input(exc, "krlgen verify: nothing verified")
@@ -92,17 +95,27 @@ def verify_sweep(
     coverage=False,
     faults=None,
     model_uncertainty=False,
+    operation=None,
 ):
     """--trials/--vary: the sweep's table (or JSON) and report; exit 1 when a trial crashed or
     failed silently, else 0."""
     import json
     import tempfile
 
-    from verifier.experiments.sweep import conditions_of, parse_vary, programs_for, sweep, table
+    from verifier.experiments.sweep import (
+        cell_with,
+        conditions_of,
+        parse_vary,
+        programs_for,
+        sweep,
+        table,
+    )
     from verifier.trial.verify import locate
 
     try:
         cell, folder, notes = locate(Path(krc), cell_file)
+        if operation:
+            cell = cell_with(cell, operation)
         conditions = conditions_of(cell, parse_vary(vary))
     except InputError as exc:
         bad_input(exc, "krlgen verify: nothing verified")

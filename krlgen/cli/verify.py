@@ -70,6 +70,9 @@ from verifier.controller.values import KrlRuntimeError
     default=None,
     help="Run each fault alone, once with --seed, and judge whether the program handled it.",
 )
+@options.mode
+@options.override
+@options.stop
 def command(
     krc: str,
     cell_file: str | None,
@@ -85,6 +88,9 @@ def command(
     fault_names: tuple[str, ...] | None,
     model_uncertainty: bool,
     every_fault: str | None,
+    mode: str | None,
+    override: int | None,
+    stops: tuple[tuple[float, float], ...],
 ) -> None:
     """Run what `krlgen build` wrote against the simulated cell and judge the pick (one trial, or
     a Monte Carlo sweep with --trials, or every fault once with --faults all)."""
@@ -94,6 +100,14 @@ def command(
     from verifier.controller.kinematics import KinematicsError
     from verifier.trial.verify import human, locate, trial, write_report
 
+    # --mode, --override, --stop: the cell file's operation section, for every trial
+    operation: dict = {}
+    if mode is not None:
+        operation["operation.mode"] = mode
+    if override is not None:
+        operation["operation.override"] = override
+    if stops:
+        operation["operation.stops"] = [{"at": a, "duration": d} for a, d in stops]
     if every_fault:
         sweep_options = trials is not None or vary or only_trial is not None or model_uncertainty
         if fault_names is not None or sweep_options or gui:
@@ -101,7 +115,7 @@ def command(
                 "krlgen verify: --faults all runs each fault alone, once: not with --fault, "
                 "--trials, --vary, --trial, --model-uncertainty or --gui"
             )
-        verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage)
+        verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage, operation)
     if trials is not None or vary or only_trial is not None or model_uncertainty:
         verify_sweep(
             krc,
@@ -116,9 +130,14 @@ def command(
             coverage=coverage,
             faults=fault_names,
             model_uncertainty=model_uncertainty,
+            operation=operation,
         )
     try:
         cell, folder, notes = locate(Path(krc), cell_file)
+        if operation:
+            from verifier.experiments.sweep import cell_with
+
+            cell = cell_with(cell, operation)
         from verifier.experiments.fault_runs import judge
         from verifier.trial.faults import faults_for
 

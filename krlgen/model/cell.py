@@ -322,6 +322,23 @@ class BadVelocityFault(Section):
     v_scan: quantity(SPEED, ge=-100, le=100) = 3.0  # the caller's V_S, not in 0 < v <= V_PATH_MAX
 
 
+class OperatorStop(Section):
+    """The operator stops the program (the STOP key, or lets go of the enabling switch) and
+    starts it again."""
+
+    at: quantity(TIME, ge=0, le=600)  # after the skill's call
+    duration: quantity(TIME, gt=0, le=600) = 1.0  # until the operator starts again
+
+
+class Operation(Section):
+    """How the controller runs the program (verifier only): the operating mode, the program
+    override the operator set, and operator stops."""
+
+    mode: Literal["T1", "T2", "AUT", "EX"] = "AUT"
+    override: Annotated[int, Field(ge=0, le=100)] = 100  # $OV_PRO, %
+    stops: list[OperatorStop] = Field(default_factory=list)
+
+
 class Faults(Section):
     """The faults a plain `krlgen verify` injects, and the parameters of each (verifier only)."""
 
@@ -344,6 +361,7 @@ class Cell(Section):
     gallows: Gallows
     cable: Cable
     simulation: Simulation = Simulation()
+    operation: Operation = Operation()
     faults: Faults = Faults()
 
     @property

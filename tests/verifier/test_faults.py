@@ -286,17 +286,26 @@ def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(e
 def test_faults_all_reaches_every_line_of_the_skill_and_its_error_handling(every_fault, built):
     # Every executable line of PICK_DLO.src, each branch of the error handling included, runs
     # in one fault's trial or another (the faults that pick the cable run the happy path), but
-    # the too-large check's confirming pass: at the sample's 0.2 m/s no fault gives B1 a pulse
-    # the latch cannot judge (test_pick_program runs it, at 0.8 m/s).
+    # what only a slow or doubtful motion reaches: the too-large check's confirming pass (no
+    # fault gives B1 a pulse the latch cannot judge at the sample's 0.2 m/s), and the guard
+    # looking again when the robot went slower than planned (T1, 0 % override).
+    # test_pick_program runs them: at 0.6 m/s, in T1 at 0.8 m/s, at 0 %.
     lines = every_fault.stdout.splitlines()
     summary = next(line for line in lines if line.startswith("coverage over"))
     assert summary.startswith(f"coverage over {len(FAULT_NAMES)} runs:")
     src = (built / "R1" / "Program" / "PICK_DLO.src").read_text(encoding="latin-1").splitlines()
+
+    def body(first: str, last: str) -> range:
+        start = next(n for n, text in enumerate(src, 1) if text.strip().startswith(first))
+        end = next(n for n, text in enumerate(src, 1) if n > start and text.strip() == last)
+        return range(start + 1, end)
+
     start = next(n for n, text in enumerate(src, 1) if text.startswith("DEF CONFIRM_SIZE("))
     end = next(n for n, text in enumerate(src, 1) if n > start and text == "END")
     call = next(n for n, text in enumerate(src, 1) if "CONFIRM_SIZE(SIDE, RES)" in text)
+    slow = [*body("IF (V_GUARD<0.001) THEN", "ENDIF"), *body("IF (TRAVEL<DS_MAX", "ENDIF")]
     not_run = [int(line.split(":")[1]) for line in lines if "not run:" in line]
-    assert not_run and all(start < n < end or n == call for n in not_run), "\n".join(
+    assert not_run and all(start < n < end or n in (call, *slow) for n in not_run), "\n".join(
         line for line in lines if "not run" in line
     )
 

@@ -28,17 +28,26 @@ def GeometricCell(cable_xy, diameter: float = 13.0, b2_works: bool = True) -> Id
     return IdealCell(CELL, cable_xy, diameter_mm=diameter, b2_works=b2_works)
 
 
-def run_skill(tmp_path: Path, sensor: GeometricCell, v_scan: float = 0.2, v_feed: float = 0.1):
+def run_skill(
+    tmp_path: Path,
+    sensor: GeometricCell,
+    v_scan: float = 0.2,
+    v_feed: float = 0.1,
+    until_s: float = 60.0,
+    **operation,
+):
+    """The skill on the ideal cell; `operation`: the Controller's mode, override, stops."""
     for rel, content in render_skill(CELL, "cell.yaml").items():
         (tmp_path / Path(rel).name).write_bytes(content)
     axes = solve(
         KR15(), CELL.skill.start.frame, CELL.robot.base.frame, CELL.robot.tool.frame, status=2
     )
-    controller = Controller(load_tree([tmp_path]), axes=tuple(axes))
+    controller = Controller(load_tree([tmp_path]), axes=tuple(axes), **operation)
     controller.tick_hooks.append(sensor)
     args = (v_scan, v_feed)
-    result = controller.run("PICK_DLO", args, until_s=60.0)
-    assert result.status == "ok", result.error and f"{result.error.line}: {result.error.text}"
+    result = controller.run("PICK_DLO", args, until_s=until_s)
+    if until_s >= 60.0:
+        assert result.status == "ok", result.error and f"{result.error.line}: {result.error.text}"
     return controller, result
 
 
@@ -113,6 +122,29 @@ def test_a_pulse_well_inside_ds_max_needs_no_second_look(tmp_path):
     controller, _ = run_skill(tmp_path, GeometricCell(FIXTURE, diameter=8.0), v_scan=0.2)
     assert data(controller, "PICK_RESULT") == 1
     assert data(controller, "DS_CONFIRM") == 0.0
+
+
+def test_a_guard_that_runs_out_early_looks_again_and_refuses_by_the_travel(tmp_path):
+    # In T1 the controller holds the TCP to 250 mm/s, which the program cannot know ($OV_PRO
+    # stays 100): the guard's time, for 0.8 m/s, runs out before the travel reached
+    # DS_MAX + DS_LATCH; it looks again for the rest, and then refuses the 60 mm cable.
+    controller, result = run_skill(
+        tmp_path, GeometricCell(FIXTURE, diameter=60.0), v_scan=0.8, mode="T1"
+    )
+    assert data(controller, "PICK_RESULT") == 3
+    guards = [
+        e
+        for e in result.events
+        if e["kind"] == "interrupt" and e["number"] == CELL.skill.interrupts.too_large
+    ]
+    assert len(guards) == 2
+
+
+def test_at_0_percent_override_nothing_moves_and_the_guard_divides_by_nothing(tmp_path):
+    controller, result = run_skill(tmp_path, GeometricCell(FIXTURE), until_s=2.0, override=0)
+    assert result.status == "error" and "still running" in result.error.text
+    assert data(controller, "V_GUARD") > 0.0  # the guard's speed, not a division by zero
+    assert not any(e["kind"] == "motion_end" for e in result.events)
 
 
 def test_b2_never_interrupted_fails_the_grasp_after_every_retry(tmp_path):

@@ -8,7 +8,7 @@ Model (docs/sources.md has the sources, docs/model-assumptions.md the choices):
 - The condition is evaluated once per IPO tick; a FALSE -> TRUE edge fires. `INTERRUPT ON` takes
   the condition's value at that moment as the last one, so a condition already TRUE does not fire.
 - A firing latches $POS_INT/$AXIS_INT at the detecting tick. While DISABLEd one edge is stored
-  and handled at ENABLE.
+  and handled at ENABLE. INTERRUPT OFF drops the interrupt's stored and pending firings.
 - Pending firings run highest priority (smallest number) first; a firing interrupts a running
   handler only if its priority is higher.
 """
@@ -86,8 +86,12 @@ class Interrupts:
                     declared.enabled = True
                     declared.last = self._value(declared)
             elif action == "OFF":
+                # Off, an interrupt runs no handler any more: not for an edge it stored while
+                # disabled, nor for one detected but still waiting for its turn (a handler of
+                # higher priority running, the program held by the operator).
                 declared.on = False
                 declared.stored = None
+                self.pending = [f for f in self.pending if f.declared is not declared]
             elif action == "ENABLE":
                 declared.enabled = True
                 if declared.stored is not None:

@@ -27,6 +27,7 @@ from verifier.krl import ast
 from verifier.krl.program_tree import ProgramTree
 
 HOME = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)
+MODES = ("T1", "T2", "AUT", "EX")  # $MODE_OP's modes a program can run in
 
 __all__ = ["HOME", "Controller", "RunResult"]
 
@@ -69,7 +70,14 @@ class Controller:
         statement_budget: int = 100_000,
         trace: bool = False,
         coverage: bool = False,
+        mode: str = "AUT",
+        override: int = 100,
+        operator_stops: tuple[tuple[float, float], ...] = (),
     ):
+        if mode not in MODES:
+            raise ValueError(f"operating mode {mode!r}: one of {', '.join(MODES)}")
+        if not 0 <= override <= 100:
+            raise ValueError(f"override {override}: 0..100 %")
         self.model = model
         self.profile = profile
         self.facts = PROFILES[profile]
@@ -93,6 +101,14 @@ class Controller:
         self.current: Thread | None = None
         self.last_statement: tuple[str, int, int] | None = None  # file, line, column
         self.motions = MotionStatements(self, tuple(axes))
+        self.mode = mode
+        self.system.set_operation(mode, override)
+        self.main_run.t1 = mode == "T1"
+        self.main_run.rate = self.main_run.rate_goal = override / 100.0  # set before the start
+        # The operator's stops: (stop at, start again at) in seconds of simulated time; while
+        # stopped the robot brakes on its path and the program holds (docs/model-assumptions.md).
+        self.operator_stops = tuple(sorted(operator_stops))
+        self.operator_stopped = False
 
     # ------------------------------------------------------------------ I/O, for the cell
 
@@ -350,8 +366,12 @@ class Controller:
                 self.system.update_cycflags()
                 self.motions.run_due_actions()
                 self.interrupts.detect()
-                if not self._step():
+                self._operator(self.time_s)
+                # Held by the operator the program does not go on; the edges its interrupts
+                # detect meanwhile stay pending and run when it starts again.
+                if not self.operator_stopped and not self._step():
                     break
+                self.main_run.rate_goal = 0.0 if self.operator_stopped else self.system.override
                 try:
                     self.main_run.tick()
                 except KinematicsError as exc:
@@ -390,6 +410,14 @@ class Controller:
             self.events,
             self.trace_lines or [],
         )
+
+    def _operator(self, now: float) -> None:
+        """The operator's stop or start due at `now`, logged as an event."""
+        stopped = any(at <= now + 1e-9 < until for at, until in self.operator_stops)
+        if stopped != self.operator_stopped:
+            self.operator_stopped = stopped
+            kind = "operator_stop" if stopped else "operator_start"
+            self.events.append({"t": round(now, 6), "kind": kind})
 
     def _collect_motion_events(self) -> None:
         for time_s, kind, block in self.main_run.events:

@@ -34,6 +34,15 @@ the robot by one IPO cycle. The model, with the choices KUKA's documents leave o
   block, so the blend never adds speed beyond either block's. Otherwise the point is an exact
   stop: a block that starts from rest starts at the tick the main run takes it up, so the robot
   stands for one IPO cycle at an exact-stop point. C_PTP on a LIN/CIRC counts as C_DIS.
+- Override and operator stops. Every profile runs on the main run's path clock, which advances
+  by the override's share of each 12 ms tick: the program override $OV_PRO (0..100 %) stretches
+  the planned motion in time, so the path velocity scales with it and the acceleration with its
+  square, as an interpolator that scales its clock does; a change of the override, and an
+  operator stop (the rate going to 0) or start, ramps the rate over at most OVERRIDE_RAMP_S
+  (our number) for the full range, so the robot brakes on its path and goes on from there.
+  Real time (the ticks: $TIMER, WAIT SEC, the interrupts' detection) runs on whatever the rate.
+  T1 caps every block at plan time so that neither the TCP nor the flange exceeds
+  T1_SPEED_MM_S (250 mm/s) along its way (sampled; the cap is on the block's cruise speed).
 - BRAKE decelerates lam of each moving block with the block's own acceleration (STOP 2-like);
   BRAKE F with BRAKE_F_FACTOR = 2 times it (our stand-in for "as fast as possible on the
   path"). The robot stays on its path; the FIFO is kept. `continue_path` re-accelerates each
@@ -70,6 +79,9 @@ SAMPLES_MIN, SAMPLES_MAX = 4, 64
 SAMPLE_JUMP_DEG = 45.0  # an axis turning this far between two samples has left its branch
 JUMP_FACTOR = 1.5
 WRIST_NEAR_DEG = 10.0  # |A5| below this makes a fast A4/A6 a wrist singularity
+OVERRIDE_RAMP_S = 0.2  # the path clock's rate goes from 0 to 100 % (or back) in this time
+T1_SPEED_MM_S = 250.0  # T1: the TCP and the flange no faster than this
+T1_SAMPLES = 16  # per block, to find its fastest TCP and flange speed per unit of lam
 
 Axes = tuple[float, ...]
 NULL = Frame()
@@ -184,13 +196,41 @@ def _with_place(error: KinematicsError, lam: float, kind: str) -> KinematicsErro
     )
 
 
-def _plan(model: RobotModel, block: MotionBlock, start: Axes) -> _Segment:
-    """Check a block from `start` and compute its way, limits and profile (raises when refused)."""
+def _plan(model: RobotModel, block: MotionBlock, start: Axes, t1: bool = False) -> _Segment:
+    """Check a block from `start` and compute its way, limits and profile (raises when refused);
+    in T1 its speed capped so that TCP and flange stay within T1_SPEED_MM_S."""
     if block.kind == "PTP":
-        return _plan_ptp(model, block, start)
-    if block.kind in ("LIN", "CIRC"):
-        return _plan_cp(model, block, start)
-    raise ValueError(f"unknown motion kind {block.kind!r}")
+        seg = _plan_ptp(model, block, start)
+    elif block.kind in ("LIN", "CIRC"):
+        seg = _plan_cp(model, block, start)
+    else:
+        raise ValueError(f"unknown motion kind {block.kind!r}")
+    if t1 and seg.v_lam > 0.0:
+        fastest = _fastest_point_rate(model, seg)  # mm per unit of lam
+        if fastest > 0.0 and seg.v_lam * fastest > T1_SPEED_MM_S:
+            seg.v_lam = T1_SPEED_MM_S / fastest
+            seg.profile = trapezoid(0.0, 1.0, seg.v_lam, seg.a_lam)
+    return seg
+
+
+def _fastest_point_rate(model: RobotModel, seg: _Segment) -> float:
+    """The largest distance the TCP or the flange moves per unit of lam along the block (mm),
+    over T1_SAMPLES steps."""
+    p = seg.block.params
+    fastest = 0.0
+    prev_axes = seg.start
+    prev = (flange_pose(model, prev_axes), tcp_pose(model, prev_axes, NULL, p.tool).position)
+    for k in range(1, T1_SAMPLES + 1):
+        q = seg.axes_at(model, k / T1_SAMPLES, prev_axes)
+        flange = flange_pose(model, q)
+        tcp = tcp_pose(model, q, NULL, p.tool).position
+        moved_flange = math.dist(
+            [prev[0][i][3] for i in range(3)], [flange[i][3] for i in range(3)]
+        )
+        moved_tcp = math.dist(prev[1], tcp)
+        fastest = max(fastest, moved_flange * T1_SAMPLES, moved_tcp * T1_SAMPLES)
+        prev_axes, prev = q, (flange, tcp)
+    return fastest
 
 
 def _plan_ptp(model: RobotModel, block: MotionBlock, start: Axes) -> _Segment:
@@ -371,6 +411,10 @@ class MainRun:
         self._jump = tuple(JUMP_FACTOR * v * tick_s for v in model.axis_speeds_deg_s)
         self.axis_ret: Axes | None = None
         self.pos_ret: Frame | None = None
+        self.t1 = False  # T1: blocks are planned within T1_SPEED_MM_S
+        self.rate = 1.0  # the path clock's rate now: the override's share, ramped
+        self.rate_goal = 1.0  # what the controller asks: $OV_PRO / 100, or 0 while stopped
+        self._clock_ticks = 0.0  # path time in ticks (whole while the rate is 1): the profiles'
 
     # --- readings ---------------------------------------------------------------------------
 
@@ -378,6 +422,11 @@ class MainRun:
     def time_s(self) -> float:
         """Simulated time: ticks times the IPO cycle."""
         return self._n * self.tick_s
+
+    @property
+    def _clock(self) -> float:
+        """Path time (s): real time as long as the override is 100 %."""
+        return self._clock_ticks * self.tick_s
 
     @property
     def axes(self) -> Axes:
@@ -436,7 +485,7 @@ class MainRun:
     def plan(self, block: MotionBlock) -> None:
         """Append a block to the FIFO, planned from the end of the previous one (or the robot)."""
         start = self._queue[-1].end if self._queue else self._axes
-        self._queue.append(_plan(self.model, block, start))
+        self._queue.append(_plan(self.model, block, start, self.t1))
 
     def brake(self, fast: bool) -> None:
         """BRAKE / BRAKE F: decelerate along the path to standstill, keeping the rest of the path."""
@@ -445,7 +494,7 @@ class MainRun:
         started = [s for s in self._queue if s.started]
         if self._stopped:
             return
-        t = self.time_s
+        t = self._clock
         for s in started:
             s.profile = brake_ramp(s.lam, s.lam_dot, factor * s.a_lam)
             s.t0 = t
@@ -458,7 +507,7 @@ class MainRun:
         """After a handler without RESUME: re-accelerate the braked blocks along their paths."""
         if self._brake is None:
             return
-        t = self.time_s
+        t = self._clock
         started = [s for s in self._queue if s.started]
         for s in started:
             s.profile = trapezoid(s.lam, 1.0, s.v_lam, s.a_lam, s.lam_dot)
@@ -490,7 +539,7 @@ class MainRun:
         planned = []
         for s in rest:
             if keep(s.block):
-                planned.append(_plan(self.model, s.block, start))
+                planned.append(_plan(self.model, s.block, start, self.t1))
                 start = planned[-1].end
         if len(fixed) == 1 and fixed[0].blend_at is not None:
             head = fixed[0]
@@ -527,10 +576,14 @@ class MainRun:
         """Advance the main run by exactly one IPO cycle."""
         queue = self._queue
         self._n += 1
-        t = self.time_s
+        before = self.rate
+        step = self.tick_s / OVERRIDE_RAMP_S
+        self.rate = min(before + step, max(before - step, self.rate_goal))
+        self._clock_ticks += 0.5 * (before + self.rate)
+        t, now = self._clock, self.time_s  # path time for the profiles, real time for events
         self._prev = self._axes
-        if queue and not queue[0].started and self._brake is None:
-            self._start(queue[0], t, t)  # after an exact stop the robot stands for one cycle
+        if queue and not queue[0].started and self._brake is None and self.rate > 0.0:
+            self._start(queue[0], t, now)  # after an exact stop the robot stands for one cycle
         if self._stopped or not queue or not queue[0].started:
             return  # standing: braked on the path, or nothing to do
         head = queue[0]
@@ -550,7 +603,7 @@ class MainRun:
         blend_at = head.blend_at
         if blend_at is not None and t >= blend_at and len(queue) > 1 and not queue[1].started:
             head.own = self._axes
-            self._start(queue[1], blend_at, t)
+            self._start(queue[1], blend_at, now)
         active = queue[:2] if len(queue) > 1 and queue[1].started else queue[:1]
         for s in active:
             s.lam, s.lam_dot = s.profile.at(t - s.t0)
@@ -563,9 +616,9 @@ class MainRun:
         self._axes = axes
         if head.finished(t):
             queue.pop(0)
-            self._event(t, "motion_end", head.block)
+            self._event(now, "motion_end", head.block)
             if queue and queue[0].started and queue[0].finished(t):
-                self._event(t, "motion_end", queue.pop(0).block)
+                self._event(now, "motion_end", queue.pop(0).block)
         if (
             self._brake is not None
             and not self._stopped

@@ -92,10 +92,23 @@ class SystemState:
         }
         return cells, read_only
 
+    def set_operation(self, mode: str, override: int) -> None:
+        """The operating mode ($MODE_OP: T1, T2, AUT, EX) and the program override ($OV_PRO, %)
+        the operator chose before the start."""
+        self._read_only_cells["$MODE_OP"].value = EnumValue(mode)
+        self.variables["$OV_PRO"].value = int(override)
+
+    @property
+    def override(self) -> float:
+        """$OV_PRO as a share (0..1)."""
+        return self.variables["$OV_PRO"].value / 100.0
+
     def system_ref(self, name: str) -> Ref | None:
         cell = self.variables.get(name)
         types = self.program.types
         if cell is not None:
+            if name == "$OV_PRO":
+                return _Percent(cell, types)
             return CellRef(cell, types)
         cell = self._read_only_cells.get(name)
         if cell is not None:
@@ -270,6 +283,15 @@ class SystemState:
         for due in [p for p in self.pulses if p[0] <= self.controller.time_s + 1e-9]:
             self.pulses.remove(due)
             due[1].set(due[2])
+
+
+class _Percent(CellRef):
+    """$OV_PRO: an INT the program may write, 0..100 (the controller refuses other values)."""
+
+    def set(self, value) -> None:
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 100:
+            raise KrlRuntimeError(f"{self.cell.name}={value}: the override is 0..100 %")
+        super().set(value)
 
 
 class _Computed(Ref):

@@ -108,9 +108,11 @@ def run_program(
     axes: tuple = HOME,
     profile: str = "krc1",
     cell=None,
+    operation: dict | None = None,
 ) -> tuple[Controller, RunResult]:
     """Run the main routine of `program` with the other files of its folder loaded; with a
-    cell, from its start pose and with its barriers seeing the ideal cable (verifier.cell.ideal_cell)."""
+    cell, from its start pose and with its barriers seeing the ideal cable (verifier.cell.ideal_cell).
+    `operation`: the Controller's mode, override and operator_stops."""
     from verifier.cell.ideal_cell import IdealCell
 
     folder = [
@@ -123,7 +125,7 @@ def run_program(
         raise InputError([Finding(e.file, e.line, e.column, e.message) for e in tree.syntax_errors])
     if cell is not None:
         axes = start_axes(cell)
-    controller = Controller(tree, profile=profile, axes=axes, trace=trace)
+    controller = Controller(tree, profile=profile, axes=axes, trace=trace, **(operation or {}))
     if cell is not None:
         controller.tick_hooks.append(IdealCell(cell))
     for s in stimulus:

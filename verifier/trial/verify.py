@@ -123,11 +123,15 @@ def trial(
     with_cable = all(fault.with_cable for fault in faults)
     parameters = sim_parameters(physical, taught=cell)
     with CellSim(physical, seed, gui=gui, with_cable=with_cable, **parameters) as sim:
+        operation = cell.operation
         controller = Controller(
             tree,
             axes=sim.start_axes,
             input_delay_s=cell.simulation.input_delay,
             coverage=coverage,
+            mode=operation.mode,
+            override=operation.override,
+            operator_stops=tuple((s.at, s.at + s.duration) for s in operation.stops),
         )
         sim.device_faults = tuple(faults)
         sim.attach(controller)
