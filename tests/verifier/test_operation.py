@@ -119,3 +119,41 @@ END
     controller, result = run_text(tmp_path, src, dat, inputs=[(0.1, 1, True), (0.2, 2, True)])
     assert result.status == "ok", result.error
     assert data(controller, "RAN") is False
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--stop", "soon"], "SECONDS or SECONDS:DURATION"),
+        (["--stop", "1:0"], "a duration above 0 s"),
+        (["--stop", "-1"], "a time of 0 s or more"),
+        (["--override", "101"], "101"),
+        (["--mode", "T3"], "T3"),
+    ],
+    ids=["not a time", "no duration", "before the start", "override above 100", "no mode"],
+)
+def test_bad_operation_options_are_refused_with_exit_2(tmp_path, args, fragment):
+    from support.cli import invoke
+
+    program = tmp_path / "PROG.src"
+    program.write_bytes(b"DEF PROG()\r\nEND\r\n")
+    result = invoke("run", program, *args)
+    assert result.exit_code == 2
+    assert fragment in result.output
+
+
+def test_krlgen_run_takes_the_mode_and_the_override(tmp_path):
+    from support.cli import invoke
+
+    (tmp_path / "PROG.src").write_bytes(
+        b"DEF PROG()\r\n  OV=$OV_PRO\r\n  IS_T1=($MODE_OP==#T1)\r\nEND\r\n"
+    )
+    (tmp_path / "PROG.dat").write_bytes(
+        b"DEFDAT PROG\r\nDECL INT OV=0\r\nDECL BOOL IS_T1=FALSE\r\nENDDAT\r\n"
+    )
+    result = invoke("run", tmp_path / "PROG.src", "--mode", "T1", "--override", "30", "--json")
+    assert result.exit_code == 0, result.output
+    import json
+
+    globals_ = json.loads(result.stdout)["globals"]
+    assert globals_["OV"] == 30 and globals_["IS_T1"] is True
