@@ -40,3 +40,13 @@ def run_krlgen(*args: object, **options) -> subprocess.CompletedProcess:
     return subprocess.run(
         [str(KRLGEN), *map(str, args)], capture_output=True, text=True, check=False, **options
     )
+
+
+def built_sample(folder: Path, sample: str = "cell") -> Path:
+    """`krlgen build samples/SAMPLE.yaml -o FOLDER/KRC`; the tree's folder."""
+    from support import SAMPLES
+
+    out = folder / "KRC"
+    result = invoke("build", SAMPLES / f"{sample}.yaml", "-o", out)
+    assert result.exit_code == 0, result.output
+    return out

@@ -9,15 +9,12 @@ import json
 
 import pytest
 
-from support import SAMPLES
-from support.cli import invoke
+from support.cli import built_sample, invoke
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    out = tmp_path_factory.mktemp("commissioning") / "KRC"
-    assert invoke("build", SAMPLES / "cell.yaml", "-o", out).exit_code == 0
-    return out
+    return built_sample(tmp_path_factory.mktemp("commissioning"))
 
 
 def verdict(built, *args: str) -> dict:

@@ -16,19 +16,15 @@ from pathlib import Path
 
 import pytest
 
-from support import SAMPLES
-
 TRIALS = "16"
 SEED = "3"
 
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    from support.cli import invoke
+    from support.cli import built_sample
 
-    out = tmp_path_factory.mktemp("mechanisms") / "KRC"
-    assert invoke("build", SAMPLES / "cell.yaml", "-o", out).exit_code == 0
-    return out
+    return built_sample(tmp_path_factory.mktemp("mechanisms"))
 
 
 def sweep(built, *vary: str) -> dict:
@@ -118,12 +114,9 @@ def test_a_laser_spot_can_slip_between_the_wires_of_a_bundle_an_infrared_spot_se
     # Cable form C, a bundle of six wires with gaps: the infrared spot covers several wires and
     # B1 sees one object; a laser's spot under 1 mm falls into a gap at some turns of the bundle,
     # and B1 switches off and on again inside it.
-    from support.cli import invoke
+    from support.cli import built_sample
 
-    built = {}
-    for name in ("cable_c", "cable_c_laser"):
-        built[name] = tmp_path / name
-        assert invoke("build", SAMPLES / f"{name}.yaml", "-o", built[name]).exit_code == 0
+    built = {name: built_sample(tmp_path / name, name) for name in ("cable_c", "cable_c_laser")}
     seeds = range(1, 13)
     infrared, laser = b1_passes(built["cable_c"], seeds), b1_passes(built["cable_c_laser"], seeds)
     assert all(n == 1 for n in infrared)

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import pytest
 
-from support import SAMPLES
-from support.cli import invoke
+from support.cli import built_sample
 
 SPEEDS = (0.4, 0.8, 2.0)
 RES_TOO_LARGE = 3
@@ -20,8 +19,7 @@ RES_TOO_LARGE = 3
 
 @pytest.fixture(scope="module")
 def white(tmp_path_factory):
-    out = tmp_path_factory.mktemp("white") / "KRC"
-    assert invoke("build", SAMPLES / "cable_a_white.yaml", "-o", out).exit_code == 0
+    out = built_sample(tmp_path_factory.mktemp("white"), "cable_a_white")
     from verifier.trial.verify import locate
 
     cell, folder, _ = locate(out, None)
