@@ -18,6 +18,7 @@ demo: $(STAMP)
 	$(BIN)/krlgen check KRC/
 	$(BIN)/krlgen run KRC/R1/Program/PICK_DLO.src --cell samples/cell.yaml
 	$(BIN)/krlgen verify KRC/ --seed 1
+	$(BIN)/krlgen verify KRC/ --seed 1 --commissioning
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -33,6 +33,29 @@ def fault_names(values: tuple[str, ...]) -> tuple[str, ...] | None:
     return tuple(names)
 
 
+def verify_commissioning(krc, cell_file, seed, as_json):
+    """--commissioning: the stages one line each (or JSON); exit 1 when a stage did not pick
+    the cable, or failed silently."""
+    import json
+
+    from verifier.experiments.commissioning import commissioning, table
+    from verifier.trial.verify import locate
+
+    try:
+        cell, folder, notes = locate(Path(krc), cell_file)
+        stages = commissioning(cell, folder, seed)
+    except InputError as exc:
+        bad_input(exc, "krlgen verify: nothing verified")
+    for note in notes:
+        click.echo(f"note: {note}", err=True)
+    if as_json:
+        click.echo(json.dumps({"seed": seed, "stages": [s.as_json() for s in stages]}, indent=1))
+    else:
+        for line in table(stages):
+            click.echo(line)
+    finish(all(s.passed for s in stages))
+
+
 def verify_every_fault(krc, cell_file, seed, as_json, report_dir, coverage, operation=None):
     """--faults all: each fault alone, once with `seed`, judged; exit 1 when one was not
     handled (a silent failure, a runtime error of the program, a result the fault does not

@@ -73,6 +73,12 @@ from verifier.controller.values import KrlRuntimeError
 @options.mode
 @options.override
 @options.stop
+@click.option(
+    "--commissioning",
+    is_flag=True,
+    help="Run the tree as it is brought into service: T1 at 10 % and at 100 %, then AUT, each "
+    "with an operator stop at a seeded moment; one line per stage.",
+)
 def command(
     krc: str,
     cell_file: str | None,
@@ -91,11 +97,13 @@ def command(
     mode: str | None,
     override: int | None,
     stops: tuple[tuple[float, float], ...],
+    commissioning: bool,
 ) -> None:
     """Run what `krlgen build` wrote against the simulated cell and judge the pick (one trial, or
     a Monte Carlo sweep with --trials, or every fault once with --faults all)."""
     import json
 
+    from krlgen.cli.sweeps import verify_commissioning
     from krlgen.generate.output import read_manifest
     from verifier.controller.kinematics import KinematicsError
     from verifier.trial.verify import human, locate, trial, write_report
@@ -108,6 +116,14 @@ def command(
         operation["operation.override"] = override
     if stops:
         operation["operation.stops"] = [{"at": a, "duration": d} for a, d in stops]
+    if commissioning:
+        others = trials is not None or vary or only_trial is not None or model_uncertainty
+        if others or every_fault or fault_names is not None or gui or operation:
+            fail(
+                "krlgen verify: --commissioning runs its own stages: not with --trials, --vary, "
+                "--trial, --model-uncertainty, --fault(s), --gui, --mode, --override or --stop"
+            )
+        verify_commissioning(krc, cell_file, seed, as_json)
     if every_fault:
         sweep_options = trials is not None or vary or only_trial is not None or model_uncertainty
         if fault_names is not None or sweep_options or gui:

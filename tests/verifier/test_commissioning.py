@@ -40,3 +40,24 @@ def test_an_operator_stop_between_b1s_edges_does_not_make_the_cable_too_large(bu
     assert stopped["outcome"] == "S" and stopped["program_result_name"] == "RES_OK"
     kinds = [e["kind"] for e in stopped["events"]]
     assert "operator_stop" in kinds and "operator_start" in kinds
+
+
+@pytest.mark.slow
+def test_commissioning_runs_t1_at_10_and_100_then_aut_each_with_an_operator_stop(built):
+    result = invoke("verify", built, "--commissioning", "--seed", "1", "--json")
+    assert result.exit_code == 0, result.output
+    stages = json.loads(result.stdout)["stages"]
+    assert [(s["mode"], s["override"]) for s in stages] == [("T1", 10), ("T1", 100), ("AUT", 100)]
+    for stage in stages:
+        assert stage["passed"] and stage["verdict"]["outcome"] == "S"
+        kinds = [e["kind"] for e in stage["verdict"]["events"]]
+        assert kinds.count("operator_stop") == 1 and kinds.count("operator_start") == 1
+        assert 0.0 <= stage["stop_at_s"] <= stage["verdict"]["cycle_time_s"]
+    text = invoke("verify", built, "--commissioning", "--seed", "1").stdout.splitlines()
+    assert len(text) == 5 and text[-1].startswith("commissioning: 3 of 3 stages passed")
+
+
+def test_commissioning_takes_no_other_run_options(built):
+    result = invoke("verify", built, "--commissioning", "--override", "50")
+    assert result.exit_code == 2
+    assert "--commissioning runs its own stages" in result.stderr
