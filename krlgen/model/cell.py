@@ -292,6 +292,9 @@ FAULT_NAMES = (
     "detection_delayed",
     "cable_swings",
     "bad_velocity",
+    "operator_stop_scan",
+    "operator_stop_feed",
+    "operator_stop_close",
 )
 FaultName = Literal[FAULT_NAMES]
 

@@ -370,3 +370,24 @@ def test_a_bad_value_in_the_faults_section_names_its_file_and_line(built, tmp_pa
     assert "error: faults.detection_delayed.ticks: input should be less than or equal to 50" in (
         result.stderr
     )
+
+
+@pytest.mark.parametrize(
+    "name, kind, match",
+    [
+        ("operator_stop_scan", "interrupt", {"number": B1_BEGIN}),
+        ("operator_stop_feed", "interrupt", {"number": CELL.skill.interrupts.b2_begin}),
+        ("operator_stop_close", "output", {"index": CELL.io.gripper_close_out, "value": True}),
+    ],
+)
+def test_an_operator_stop_at_each_moment_of_the_skill_changes_nothing_it_does(
+    program, name, kind, match
+):
+    verdict, (handled, why) = with_fault(program, name)
+    (moment,) = times(verdict, kind, **match)[:1]
+    (stop,) = times(verdict, "operator_stop")
+    (start,) = times(verdict, "operator_start")
+    assert stop == pytest.approx(moment + 0.012, abs=0.013)  # one tick after the moment
+    assert start - stop == pytest.approx(1.0, abs=0.013)
+    assert handled, why
+    assert verdict.program_result_name == "RES_OK" and verdict.outcome == "S"

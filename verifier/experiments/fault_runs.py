@@ -88,13 +88,14 @@ def run_every_fault(cell: Cell, folder: Path, seed: int, **trial_options) -> lis
 
 def fault_table(trials: list[FaultTrial]) -> str:
     """The trials of `run_every_fault` as a table, one line per fault."""
-    lines = [f"{'fault':<18} {'program result':<18} {'outcome':<7} {'handled':<7} why"]
+    w = max([18, *(len(t.fault) for t in trials)])
+    lines = [f"{'fault':<{w}} {'program result':<18} {'outcome':<7} {'handled':<7} why"]
     for t in trials:
         v = t.verdict
         result = v.program_result_name if v else "-"
         outcome = v.outcome if v else "-"
         lines.append(
-            f"{t.fault:<18} {result:<18} {outcome:<7} {'yes' if t.handled else 'NO':<7} {t.why}"
+            f"{t.fault:<{w}} {result:<18} {outcome:<7} {'yes' if t.handled else 'NO':<7} {t.why}"
         )
     handled = sum(t.handled for t in trials)
     lines.append(f"{handled} of {len(trials)} faults handled as the skill's error handling demands")

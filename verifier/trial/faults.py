@@ -474,6 +474,51 @@ def _bessel_j0(x: float) -> float:
     return total
 
 
+class OperatorStop(Fault):
+    """The operator stops the program for `duration_s` (the STOP key, or the enabling switch let
+    go) one tick after a moment of the skill: B1's first edge (between its two edges), B2's first
+    edge (in the feed), or the close valve switching on (while the jaws close)."""
+
+    MOMENTS: ClassVar = {
+        "operator_stop_scan": "between B1's two edges",
+        "operator_stop_feed": "in the feed, after B2's first edge",
+        "operator_stop_close": "while the jaws close",
+    }
+    expected: ClassVar = {"RES_OK": "an operator stop must not change what the skill does"}
+
+    def __init__(self, name: str, cell: Cell, duration_s: float = 1.0):
+        self.name = name
+        self.duration_s = duration_s
+        self.what = f"the operator stops the program for {duration_s:g} s {self.MOMENTS[name]}"
+        ir, io = cell.skill.interrupts, cell.io
+        self._moment = {
+            "operator_stop_scan": ("interrupt", "number", ir.b1_begin),
+            "operator_stop_feed": ("interrupt", "number", ir.b2_begin),
+            "operator_stop_close": ("output", "index", io.gripper_close_out),
+        }[name]
+        self._seen = 0
+        self._done = False
+
+    def attach(self, controller, sim) -> None:
+        controller.tick_hooks.append(self._watch)
+
+    def _watch(self, controller) -> None:
+        if self._done:
+            return
+        kind, key, value = self._moment
+        events = controller.events
+        for event in events[self._seen :]:
+            if event["kind"] == kind and event.get(key) == value and event.get("value", True):
+                start = controller.time_s + controller.tick_s
+                controller.operator_stops = (
+                    *controller.operator_stops,
+                    (start, start + self.duration_s),
+                )
+                self._done = True
+                break
+        self._seen = len(events)
+
+
 def fault_named(name: str, cell: Cell) -> Fault:
     """The fault `name` (snake or kebab case) with its parameters from the cell's `faults`."""
     key = name.strip().lower().replace("-", "_")
@@ -510,6 +555,8 @@ def fault_named(name: str, cell: Cell) -> Fault:
         return SwingingCable(s.amplitude, s.direction, s.at)
     if key == "bad_velocity":
         return BadVelocity(f.bad_velocity.v_scan)
+    if key in OperatorStop.MOMENTS:
+        return OperatorStop(key, cell)
     raise InputError(
         [Finding("--fault", 1, 1, f"{name!r} is no fault; the faults are {', '.join(FAULT_NAMES)}")]
     )
