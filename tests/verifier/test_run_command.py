@@ -6,6 +6,8 @@ import json
 
 import pytest
 
+from support.cli import exit_code_of
+
 PROG = "DEF PROG()\r\n  WAIT FOR $IN[4]\r\n  $OUT[2]=TRUE\r\n  COUNT=COUNT+1\r\nEND\r\n"
 DAT = 'DEFDAT PROG\r\n  DECL INT COUNT=0\r\n  DECL CHAR NAME[8]\r\n  NAME[]="ABC"\r\nENDDAT\r\n'
 
@@ -96,7 +98,32 @@ def test_bad_stimulus_is_refused_with_its_line(tmp_path, run_cli):
     )
     result = run_cli("run", prog, "--stimulus", tmp_path / "stim.yaml")
     assert result.exit_code == 2
-    assert "stim.yaml:2:" in result.stderr and "[1].at: must be a time in s" in result.stderr
+    assert "stim.yaml:2:" in result.stderr and "[1].at: must be a finite time in s" in result.stderr
+
+
+def test_a_stimulus_time_too_large_for_a_real_is_refused_not_a_traceback(tmp_path, run_cli):
+    prog = write(tmp_path)
+    (tmp_path / "stim.yaml").write_text("- {at: 1" + "0" * 400 + ", input: 4, value: true}\n")
+    result = run_cli("run", prog, "--stimulus", tmp_path / "stim.yaml", catch_exceptions=True)
+    assert exit_code_of(result) == 2
+    assert "stim.yaml:1:" in result.stderr and "(401 characters)" in result.stderr
+
+
+def test_a_stimulus_file_stops_and_starts_the_program_as_the_operator(tmp_path, run_cli):
+    src = "DEF PROG()\r\n  WAIT FOR $IN[4]\r\n  COUNT=1\r\nEND\r\n"
+    prog = write(tmp_path, src=src)
+    (tmp_path / "stim.yaml").write_text(
+        "- {at: 0.5, input: 4, value: true}\n"
+        "- {at: 0.2, operator: stop}\n"
+        "- {at: 1.2, operator: start}\n"
+    )
+    result = run_cli("run", prog, "--stimulus", tmp_path / "stim.yaml", "--json")
+    assert result.exit_code == 0, result.output
+    report = json.loads(result.stdout)
+    # the input came at 0.5 s, but the program was held until the start at 1.2 s
+    assert report["time_s"] == pytest.approx(1.2, abs=0.013)
+    kinds = [e["kind"] for e in report["events"]]
+    assert kinds.count("operator_stop") == kinds.count("operator_start") == 1
 
 
 def test_syntax_error_in_the_folder_is_bad_input(tmp_path, run_cli):

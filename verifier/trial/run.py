@@ -1,11 +1,14 @@
 """`krlgen run`: load a program with the files of its folder, drive its inputs, report the run.
 
-A stimulus file is a YAML list of `{at: SECONDS, input: N, value: true|false}`. The report is the
+A stimulus file is a YAML list of `{at: SECONDS, input: N, value: true|false}` and of the
+operator's `{at: SECONDS, operator: stop|start}` (a stop holds the program until the next start,
+or to the end). The report is the
 JSON object of docs/commands.md (status, error, time_s, globals, events, trace) or its human form.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,8 +26,30 @@ class Stimulus:
     value: bool
 
 
-def load_stimulus(path: Path) -> list[Stimulus]:
-    """The input changes of a stimulus file; InputError with file and line for a bad entry."""
+@dataclass(frozen=True)
+class OperatorEvent:
+    at_s: float
+    stop: bool  # True: the operator stops the program; False: starts it again
+
+
+def operator_stops(events: list[OperatorEvent]) -> tuple[tuple[float, float], ...]:
+    """The (stop, start) pairs of a stimulus file's operator events, in time order; a stop
+    without a later start holds to the end of the run."""
+    stops, stopped_at = [], None
+    for event in sorted(events, key=lambda e: e.at_s):
+        if event.stop and stopped_at is None:
+            stopped_at = event.at_s
+        elif not event.stop and stopped_at is not None:
+            stops.append((stopped_at, event.at_s))
+            stopped_at = None
+    if stopped_at is not None:
+        stops.append((stopped_at, float("inf")))
+    return tuple(stops)
+
+
+def load_stimulus(path: Path) -> list[Stimulus | OperatorEvent]:
+    """The input changes and operator events of a stimulus file; InputError with file and line
+    for a bad entry."""
     name = str(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -34,30 +59,51 @@ def load_stimulus(path: Path) -> list[Stimulus]:
     if data is None:
         return []
     if not isinstance(data, list):
-        raise InputError([Finding(name, 1, 1, "must be a list of {at, input, value} entries")])
+        raise InputError(
+            [Finding(name, 1, 1, "must be a list of {at, input, value} or {at, operator} entries")]
+        )
     out = []
     for n, entry in enumerate(data):
         where = line_of(lines, (n,))
-        if not isinstance(entry, dict) or set(entry) != {"at", "input", "value"}:
+        operator = isinstance(entry, dict) and set(entry) == {"at", "operator"}
+        if not isinstance(entry, dict) or (set(entry) != {"at", "input", "value"} and not operator):
             raise InputError(
                 [
                     Finding(
-                        name, *where, "each entry needs exactly the keys at, input, value", f"[{n}]"
+                        name,
+                        *where,
+                        "each entry needs exactly the keys at, input, value (or at, operator)",
+                        f"[{n}]",
                     )
                 ]
             )
-        at, index, value = entry["at"], entry["input"], entry["value"]
-        if isinstance(at, bool) or not isinstance(at, (int, float)) or at < 0:
+        at = entry["at"]
+        if not _is_time(at):
             raise InputError(
                 [
                     Finding(
                         name,
                         *line_of(lines, (n, "at")),
-                        f"must be a time in s, 0 or more, got {at!r}",
+                        f"must be a finite time in s, 0 or more, got {_short(at)}",
                         f"[{n}].at",
                     )
                 ]
             )
+        if operator:
+            if entry["operator"] not in ("stop", "start"):
+                raise InputError(
+                    [
+                        Finding(
+                            name,
+                            *line_of(lines, (n, "operator")),
+                            f"must be stop or start, got {entry['operator']!r}",
+                            f"[{n}].operator",
+                        )
+                    ]
+                )
+            out.append(OperatorEvent(float(at), entry["operator"] == "stop"))
+            continue
+        index, value = entry["input"], entry["value"]
         if isinstance(index, bool) or not isinstance(index, int) or index < 1:
             raise InputError(
                 [
@@ -82,6 +128,21 @@ def load_stimulus(path: Path) -> list[Stimulus]:
             )
         out.append(Stimulus(float(at), index, value))
     return out
+
+
+def _is_time(value) -> bool:
+    """A stimulus time: a number, finite, 0 or more (an integer too large for a REAL is not)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(value)) and value >= 0
+    except OverflowError:
+        return False
+
+
+def _short(value) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:20]}...({len(text)} characters)"
 
 
 def parse_argument(text: str):
@@ -125,11 +186,15 @@ def run_program(
         raise InputError([Finding(e.file, e.line, e.column, e.message) for e in tree.syntax_errors])
     if cell is not None:
         axes = start_axes(cell)
-    controller = Controller(tree, profile=profile, axes=axes, trace=trace, **(operation or {}))
+    operation = dict(operation or {})
+    from_file = operator_stops([s for s in stimulus if isinstance(s, OperatorEvent)])
+    operation["operator_stops"] = (*operation.get("operator_stops", ()), *from_file)
+    controller = Controller(tree, profile=profile, axes=axes, trace=trace, **operation)
     if cell is not None:
         controller.tick_hooks.append(IdealCell(cell))
     for s in stimulus:
-        controller.set_input(s.input, s.value, s.at_s)
+        if isinstance(s, Stimulus):
+            controller.set_input(s.input, s.value, s.at_s)
     result = controller.run(program.stem, tuple(args), until_s)
     return controller, result
 
