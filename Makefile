@@ -69,7 +69,7 @@ e2: $(STAMP)
 	$(call experiment,e2-a-white,samples/cable_a_white.yaml,--vary $(SPEEDS))
 	$(call experiment,e2-c,samples/cable_c.yaml,--vary $(SPEEDS))
 
-# Cable form C with a laser B1 instead of the infrared one (not in the paper: skill.md expects
+# Cable form C with a laser B1 instead of the infrared one (not in the paper, which expects
 # that a laser's small spot can slip between the bundle's wires).
 e2-laser: $(STAMP)
 	$(call experiment,e2-c-laser,samples/cable_c_laser.yaml,--vary $(SPEEDS))

@@ -248,7 +248,7 @@ class OneWayModel(Section):
 # from is in docs/cell-file.md (`simulation.uncertainty`).
 MODEL_UNCERTAINTY: dict[str, tuple[float, float]] = {
     "b1.spot_diameter_far": (6.0, 20.0),  # mm at range_max: miniature IR diffuse sensors
-    "b1.remission_black_tape": (0.2, 0.5),  # dark in the infrared: skill.md's "strongly"
+    "b1.remission_black_tape": (0.2, 0.5),  # dark in the infrared: the paper's "strongly"
     "b1.gain_black_tape": (0.93, 1.06),  # where E1 still holds (docs/experiments.md)
     "b1.remission_white_pvc": (0.8, 0.92),
     "b1.remission_coloured_bundle": (0.7, 0.88),  # between black (worst) and white
