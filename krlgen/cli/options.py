@@ -7,7 +7,7 @@ import math
 
 import click
 
-from krlgen.model.controllers import PROFILES
+from krlgen.model.controllers import OPERATING_MODES, PROFILES
 
 as_json = click.option("--json", "as_json", is_flag=True, help="Print one JSON object on stdout.")
 
@@ -60,7 +60,7 @@ model_uncertainty = click.option(
 # How the operator runs the program (the controller's modes, override and stops).
 mode = click.option(
     "--mode",
-    type=click.Choice(["T1", "T2", "AUT", "EX"]),
+    type=click.Choice(list(OPERATING_MODES)),
     default=None,
     help="Operating mode ($MODE_OP): T1 limits the TCP and the flange to 250 mm/s. "
     "Default: AUT (verify: the cell file's operation.mode).",

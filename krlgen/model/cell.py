@@ -17,7 +17,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from krlgen.model.controllers import PROFILES
+from krlgen.model.controllers import OPERATING_MODES, PROFILES
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.frames import Frame, rotate
 from krlgen.model.literals import check_krl_text, krl_name_problem
@@ -207,6 +207,10 @@ class Cable(Section):
 
 Share = quantity(DIMENSIONLESS, ge=0, le=1)
 
+# B1's light spot at the lens and at range_max (mm) by its light source, where the cell file gives
+# none: an infrared LED behind a small lens, a laser diode's collimated beam.
+B1_SPOTS = {"infrared": (3.0, 12.0), "laser": (0.5, 1.0)}
+
 
 class ReflexModel(Section):
     """How the simulated B1 turns the light its cable sends back into a switching output
@@ -218,9 +222,9 @@ class ReflexModel(Section):
     remission_spread: Share = 0.05
     colour_spread: Share = 0.15  # a bundle's wires: remission within +-this share of the surface's
     # The defaults are an infrared LED's; where barriers.b1.light is laser and the cell file
-    # gives no spot, the verifier takes a laser diode's 1 and 1.5 mm (docs/cell-file.md).
-    spot_diameter_lens: quantity(LENGTH, gt=0, le=50) = 3.0
-    spot_diameter_far: quantity(LENGTH, gt=0, le=100) = 12.0
+    # gives no spot, the verifier takes a laser diode's (B1_SPOTS, docs/cell-file.md).
+    spot_diameter_lens: quantity(LENGTH, gt=0, le=50) = B1_SPOTS["infrared"][0]
+    spot_diameter_far: quantity(LENGTH, gt=0, le=100) = B1_SPOTS["infrared"][1]
     # B1's excess gain at maximum sensitivity on black textile tape filling the spot at
     # range_max: what E1 pins (docs/experiments.md). With the tape's remission it gives the
     # white card's, and so the light of every other surface.
@@ -337,7 +341,7 @@ class Operation(Section):
     """How the controller runs the program (verifier only): the operating mode, the program
     override the operator set, and operator stops."""
 
-    mode: Literal["T1", "T2", "AUT", "EX"] = "AUT"
+    mode: Literal[OPERATING_MODES] = "AUT"  # type: ignore[valid-type]
     override: Annotated[int, Field(ge=0, le=100)] = 100  # $OV_PRO, %
     stops: list[OperatorStop] = Field(default_factory=list)
 

@@ -243,6 +243,9 @@ KRC4 = ControllerProfile(
 # Oldest first: "from krc2 on" means krc2 and every profile after it.
 PROFILES: dict[str, ControllerProfile] = {p.name: p for p in (KRC1, KRC2, KRC4)}
 
+# The operating modes ($MODE_OP) a program can run in; T1 holds TCP and flange to 250 mm/s.
+OPERATING_MODES = ("T1", "T2", "AUT", "EX")
+
 
 def first_profile(has) -> ControllerProfile | None:
     """The oldest profile for which `has(profile)` is true, or None."""

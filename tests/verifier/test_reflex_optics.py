@@ -11,10 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from krlgen.model.cell import load_cell
+from krlgen.model.cell import B1_SPOTS, load_cell
 from support import SAMPLES
 from verifier.cell.barriers import (
-    SPOTS,
     WHITE_CARD,
     BundleCoverage,
     ReflexGain,
@@ -128,7 +127,7 @@ def bundle_light(spot_radius_mm: float, twist: float) -> np.ndarray:
 
 
 def test_a_laser_spot_falls_between_the_wires_of_a_bundle_an_infrared_spot_covers():
-    lens, far = SPOTS["laser"]
+    lens, far = B1_SPOTS["laser"]
     laser_optics = ReflexOptics(spot_diameter_lens_mm=lens, spot_diameter_far_mm=far)
     laser = laser_optics.spot_radius_mm(73.5, 100.0)  # under 1 mm across
     infrared = OPTICS.spot_radius_mm(73.5, 100.0)

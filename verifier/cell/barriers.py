@@ -31,13 +31,12 @@ from functools import lru_cache
 
 import numpy as np
 
+from krlgen.model.cell import B1_SPOTS
+
 # The infrared remission of each surface (the 90 % white card is 0.9): where each value comes from
 # and its plausible range are in docs/cell-file.md (simulation.b1).
 REMISSION = {"black_tape": 0.35, "coloured_bundle": 0.8, "white_pvc": 0.88}
 WHITE_CARD = 0.9  # the reference target of the data sheet's range
-# B1's spot at the lens and at range_max (mm) by its light source, where the cell file says
-# nothing: an infrared LED behind a small lens, a laser diode's collimated beam.
-SPOTS = {"infrared": (3.0, 12.0), "laser": (0.5, 1.0)}
 # The emitter's pulse period where the cell file says nothing, as a share of the response time.
 PULSE_SHARE = 0.2
 
@@ -49,8 +48,8 @@ class ReflexOptics:
     remission: dict[str, float] = field(default_factory=lambda: dict(REMISSION))
     remission_spread: float = 0.05  # relative standard deviation from cable to cable
     colour_spread: float = 0.15  # a bundle's wires: uniform within +-this share of the surface's
-    spot_diameter_lens_mm: float = 3.0  # the emitter's aperture: the spot at the lens
-    spot_diameter_far_mm: float = 12.0  # the spot at range_max
+    spot_diameter_lens_mm: float = B1_SPOTS["infrared"][0]  # the emitter's aperture
+    spot_diameter_far_mm: float = B1_SPOTS["infrared"][1]  # the spot at range_max
     # The white card's excess gain at range_max, at maximum sensitivity: by default black tape's
     # E1-calibrated 1.0 (Simulation.b1.gain_black_tape) over its remission, in card units.
     gain_max: float = WHITE_CARD * 1.0 / REMISSION["black_tape"]

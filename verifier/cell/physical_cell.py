@@ -194,6 +194,7 @@ class CellSim:
         # A bundle's single wires, each sheath its own colour, turned about the bundle's axis
         # as this cable happens to hang at the grasp height.
         self.wires = None
+        self._bundles: dict[int, BundleCoverage] = {}  # a bundle's coverage by its spot (0.1 mm)
         if c.wires > 1:
             draws = np.random.default_rng([seed, 3])
             twist = float(draws.uniform(0.0, 2 * math.pi / c.wires))
@@ -201,7 +202,6 @@ class CellSim:
             self.wires = bundle_wires(
                 c.wires, c.wire_diameter, c.diameter, twist, list(self.remission * colours)
             )
-            self._bundles: dict[int, BundleCoverage] = {}
         # Set at commissioning on the cell's nominal cable (not this trial's draw of it) at the
         # scan distance: the technician taught one cable, the trials meet many.
         self.sensitivity = taught_sensitivity(

@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from krlgen.model.controllers import PROFILES
+from krlgen.model.controllers import OPERATING_MODES, PROFILES
 from krlgen.model.robot import KR15, RobotModel
 from verifier.controller.interpreter import Frame, Interpreter, Resume, Wait
 from verifier.controller.interrupts import Firing, Interrupts
@@ -27,7 +27,6 @@ from verifier.krl import ast
 from verifier.krl.program_tree import ProgramTree
 
 HOME = (0.0, -90.0, 90.0, 0.0, 0.0, 0.0)
-MODES = ("T1", "T2", "AUT", "EX")  # $MODE_OP's modes a program can run in
 
 __all__ = ["HOME", "Controller", "RunResult"]
 
@@ -74,8 +73,8 @@ class Controller:
         override: int = 100,
         operator_stops: tuple[tuple[float, float], ...] = (),
     ):
-        if mode not in MODES:
-            raise ValueError(f"operating mode {mode!r}: one of {', '.join(MODES)}")
+        if mode not in OPERATING_MODES:
+            raise ValueError(f"operating mode {mode!r}: one of {', '.join(OPERATING_MODES)}")
         if not 0 <= override <= 100:
             raise ValueError(f"override {override}: 0..100 %")
         self.model = model

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from krlgen.generate.output import COMMIT_DIR, MANIFEST, interrupted_commit, read_manifest, sha256
 from krlgen.generate.render import PROGRAM_DIR
-from krlgen.model.cell import Cell, load_cell
+from krlgen.model.cell import B1_SPOTS, Cell, load_cell
 from krlgen.model.diagnostics import Finding, InputError
 from verifier.controller.krc import Controller
 from verifier.krl.program_tree import KRL_SUFFIXES, ProgramTree, load_tree
@@ -163,7 +163,6 @@ def sim_parameters(cell: Cell, taught: Cell | None = None) -> dict:
     sensitivity taught on `taught`'s cable (the nominal cell's, where a fault changed `cell`'s)."""
     from verifier.cell.barriers import (
         PULSE_SHARE,
-        SPOTS,
         WHITE_CARD,
         OneWayOptics,
         ReflexGain,
@@ -174,11 +173,12 @@ def sim_parameters(cell: Cell, taught: Cell | None = None) -> dict:
     from verifier.cell.gripper import GripperBuild
 
     b1, b2 = cell.simulation.b1, cell.simulation.b2
+    # What the cell file does not give follows B1's light source and response time.
     given = b1.model_fields_set
-    lens, far = SPOTS[cell.barriers.b1.light]
-    if "spot_diameter_lens" in given or cell.barriers.b1.light == "infrared":
+    lens, far = B1_SPOTS[cell.barriers.b1.light]
+    if "spot_diameter_lens" in given:
         lens = b1.spot_diameter_lens
-    if "spot_diameter_far" in given or cell.barriers.b1.light == "infrared":
+    if "spot_diameter_far" in given:
         far = b1.spot_diameter_far
     period = b1.pulse_period
     if "pulse_period" not in given:
