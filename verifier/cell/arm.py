@@ -85,6 +85,11 @@ class Arm:
         for link in range(-1, 7):
             client.setCollisionFilterGroupMask(self.body, link, ARM_GROUP, CABLE_GROUP)
         self.joints = list(range(6))
+        self._drive = {  # the drive's constant settings, built once: drive() runs every step
+            "forces": [build.joint_force] * 6,
+            "positionGains": [build.position_gain] * 6,
+            "velocityGains": [build.velocity_gain] * 6,
+        }
 
     def _outlines(self) -> list[list[tuple]]:
         """The shapes of the foot and of each link in its own frame (m): ("box", centre, half
@@ -168,16 +173,13 @@ class Arm:
 
     def drive(self, axes_deg: Sequence[float], velocities_deg_s: Sequence[float]) -> None:
         """The joints' targets for the next physics step: the axes (deg) and their speeds (deg/s)."""
-        b = self.build
         self.client.setJointMotorControlArray(
             self.body,
             self.joints,
             pb.POSITION_CONTROL,
             targetPositions=[math.radians(q) for q in axes_deg],
             targetVelocities=[math.radians(v) for v in velocities_deg_s],
-            forces=[b.joint_force] * 6,
-            positionGains=[b.position_gain] * 6,
-            velocityGains=[b.velocity_gain] * 6,
+            **self._drive,
         )
 
     def axes_deg(self) -> tuple[float, ...]:

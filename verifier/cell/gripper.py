@@ -119,6 +119,14 @@ class Gripper:
                 self.body, link, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP
             )
         self.closing = False
+        # The gantry's joints and its drive's constant settings, built once: drive() runs every
+        # physics step.
+        self._gantry = list(range(6))
+        self._gantry_drive = {
+            "forces": [build.gantry_force] * 6,
+            "positionGains": [build.position_gain] * 6,
+            "velocityGains": [build.velocity_gain] * 6,
+        }
 
     def _jaw_shape(self, depth: float, height: float, thick: float) -> int:
         """One jaw in its own frame: the face in the plane y = 0, the body at y > 0, the approach
@@ -159,16 +167,13 @@ class Gripper:
 
     def drive(self, joints: np.ndarray, velocities: np.ndarray) -> None:
         """The gantry's targets for the next physics step."""
-        b = self.build
         self.client.setJointMotorControlArray(
             self.body,
-            list(range(6)),
+            self._gantry,
             pb.POSITION_CONTROL,
             targetPositions=[float(q) for q in joints],
             targetVelocities=[float(v) for v in velocities],
-            forces=[b.gantry_force] * 6,
-            positionGains=[b.position_gain] * 6,
-            velocityGains=[b.velocity_gain] * 6,
+            **self._gantry_drive,
         )
 
     def command(self, closing: bool) -> None:

@@ -220,6 +220,9 @@ class CellSim:
         lens = self._lens + self._bundle
         self._rays_from = np.vstack([lens, self._beam_from])
         self._rays_to = np.vstack([lens + self._sight * (self._range[1] * MM), self._beam_to])
+        ends = np.vstack([self._rays_from, self._rays_to])  # their box, in the TCP frame
+        self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
+        self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
         self.reset()
 
     # --- geometry ----------------------------------------------------------------------------
@@ -232,7 +235,7 @@ class CellSim:
         """The gantry's joints that put the gripper's TCP where `axes` put the robot's."""
         pose = self.tcp_world(axes)
         rel = pose[:3, :3] @ self._r0.T  # = Rz(a) Ry(b) Rx(c), small turns away from the start
-        a, b, c = (math.radians(v) for v in abc_from_matrix(rel))
+        a, b, c = (math.radians(v) for v in abc_from_matrix(rel.tolist()))
         return np.array([*(pose[:3, 3] * MM), a, b, c])
 
     # --- trials ------------------------------------------------------------------------------
@@ -358,15 +361,17 @@ class CellSim:
 
     def _sense(self) -> None:
         r, p = self.gripper.tcp()
-        hits = self.client.rayTestBatch(
-            (self._rays_from @ r.T + p).tolist(),
-            (self._rays_to @ r.T + p).tolist(),
-            collisionFilterMask=CABLE_GROUP,
-        )
-        body = self.cable.body if self.cable is not None else None  # no cable: no hits
-        seen = self._cable_in_spot([hit for hit in hits[:7] if hit[0] == body], r, p)
-        beam = hits[7:]
-        covered = sum(1 for hit in beam if hit[0] == body) / len(beam)
+        seen, covered = None, 0.0
+        if self._rays_may_hit(r, p):
+            body = self.cable.body
+            hits = self.client.rayTestBatch(
+                (self._rays_from @ r.T + p).tolist(),
+                (self._rays_to @ r.T + p).tolist(),
+                collisionFilterMask=CABLE_GROUP,
+            )
+            seen = self._cable_in_spot([hit for hit in hits[:7] if hit[0] == body], r, p)
+            beam = hits[7:]
+            covered = sum(1 for hit in beam if hit[0] == body) / len(beam)
         dt = self.physics.dt_s
         before = self._seen_before if self._seen_before is not None else seen
 
@@ -386,6 +391,19 @@ class CellSim:
         if switch is not None:
             self.switches.append(("B2", switch.time_s, switch.value))
         self.trace.append((self.time_s, light_at(1.0), self.b1.on, covered, self.b2.on))
+
+    def _rays_may_hit(self, r: np.ndarray, p: np.ndarray) -> bool:
+        """Whether a link of the cable lies in a box around every ray, the TCP at `p` turned by
+        `r`: the rays can hit nothing outside it (Bullet's ray test looks only at the bodies
+        whose bounding boxes a ray crosses, the boxes this asks about), and the question costs
+        a fraction of the test of all the rays; no cable: nothing to hit."""
+        if self.cable is None:
+            return False
+        centre = r @ self._rays_centre + p
+        half = np.abs(r) @ self._rays_half
+        near = self.client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
+        body = self.cable.body
+        return near is not None and any(item[0] == body for item in near)
 
     def _cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
         """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
