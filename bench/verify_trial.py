@@ -2,7 +2,7 @@
 
 Run by hand: `.venv/bin/python bench/verify_trial.py [runs]`. Builds samples/cell.yaml into a
 temporary tree and, after the imports, times `verifier.trial.verify.trial` `runs` times (goal: at most
-0.6 s of CPU time on one core, median). A first trial logs the controller's axes and gripper
+0.2 s of CPU time on one core, median; issue 16). A first trial logs the controller's axes and gripper
 valves at every tick; replaying them into a fresh CellSim without the controller and the
 interpreter gives the cost of the physics of the same trial alone, and the verifier's overhead
 over it (goal: at most 25 %). The two are interleaved (timing noise on a shared machine
@@ -28,7 +28,7 @@ from verifier.cell.physical_cell import CellSim
 from verifier.trial.verify import sim_parameters, trial
 
 SEED = 1
-GOAL_TRIAL_S = 0.6
+GOAL_TRIAL_S = 0.2
 GOAL_OVERHEAD = 0.25
 GOAL_PEAK_MB = 300.0
 

@@ -16,7 +16,7 @@ from krlgen.model.frames import Frame
 from support import SAMPLES
 from verifier.cell.arm import Arm
 from verifier.cell.bullet import pb
-from verifier.cell.physical_cell import CellSim
+from verifier.cell.physical_cell import CellSim, Physics
 from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
 from verifier.controller.krc import Controller
 from verifier.krl.program_tree import load_tree
@@ -181,6 +181,58 @@ def test_a_seed_gives_bit_identical_trials():
     assert runs[0][0] == runs[0][1]
 
 
+class StepCount:
+    """Counts the physics steps of a CellSim's client."""
+
+    def __init__(self, sim: CellSim):
+        self.steps = 0
+        step = sim.client.stepSimulation
+
+        def counted():
+            self.steps += 1
+            step()
+
+        sim.client.stepSimulation = counted
+
+
+def test_a_scan_past_a_resting_cable_costs_few_physics_steps_and_sees_the_same():
+    # The scan passes the cable 40 mm off: it hangs still, nothing comes near it, so the cell
+    # steps no physics for most of the scan; B1 sees what it sees when every step is stepped.
+    seen = {}
+    for skip in (False, True):
+        with CellSim(CELL, seed=SEED, physics=Physics(skip_while_resting=skip)) as s:
+            count = StepCount(s)
+            switches = scan(s, 0.2)
+            seen[skip] = (switches, count.steps, len(s.trace))
+    (stepped, every, traced), (resting, few, traced_resting) = seen[False], seen[True]
+    assert traced == traced_resting == every  # the barriers looked at every step either way
+    assert few < every / 4
+    assert [s[2] for s in resting] == [s[2] for s in stepped] == [True, False]
+    for (_, t_rest, _), (_, t_step, _) in zip(resting, stepped, strict=True):
+        assert t_rest == pytest.approx(t_step, abs=0.0035)  # within one of B1's 3 ms pulses
+
+
+def test_a_swinging_cable_is_stepped_while_it_swings(sim):
+    # The robot stands at the start, 40 mm and more from the cable, which a push has set
+    # swinging (about 5 mm/s): the cell steps it at every tick, as it would not if it hung still.
+    sim.reset()
+    cable = sim.cable
+    count = StepCount(sim)
+    sim.follow(TICK, sim.start_axes)
+    assert count.steps == 0  # settled, and nothing near it: not stepped
+    sim.reset()
+    for joint in cable.joints[1:]:
+        q = sim.client.getJointStateMultiDof(cable.body, joint)[0]
+        sim.client.resetJointStateMultiDof(cable.body, joint, q, [0.0, 0.01, 0.0])
+    moved = []
+    for k in range(1, 41):  # 0.5 s
+        before = cable.polyline()
+        sim.follow(TICK * k, sim.start_axes)
+        moved.append(float(np.linalg.norm(cable.polyline() - before, axis=1).max()))
+    assert count.steps == 40 * 3
+    assert min(moved) > 1e-5
+
+
 def test_a_different_seed_draws_a_different_cable(sim):
     with CellSim(CELL, seed=SEED + 1) as other:
         assert other.fixture_mm != sim.fixture_mm
@@ -221,7 +273,8 @@ def test_the_arm_follows_the_axes_with_the_gripper_on_its_flange(sim):
     axes = path_axes(sim, line((start.x, start.y), (start.x + 40, start.y + 200), 0.2))
     sim.reset(axes[0])
     drive(sim, axes)
-    # One physics step behind the interpolated setpoint, as the gantry: 0.8 mm at 0.2 m/s.
+    # One physics step ahead of the interpolated setpoint, as the gantry: 0.8 mm at 0.2 m/s
+    # (a known error of the model, docs/model-assumptions.md).
     commanded = flange_pose(sim.model, axes[-1])[:3, 3]
     assert np.linalg.norm(sim.arm.link_pose(Arm.FLANGE)[:3, 3] * 1000 - commanded) < 1.0
     tool = sim._tool.copy()

@@ -165,11 +165,12 @@ class Arm:
             collisionFrameOrientations=orientations,
         )
 
-    def place(self, axes_deg: Sequence[float]) -> None:
-        """Put the arm at `axes_deg`, at rest (before a trial)."""
-        for joint, q in zip(self.joints, axes_deg, strict=True):
-            self.client.resetJointState(self.body, joint, math.radians(q), 0.0)
-        self.drive(axes_deg, (0.0,) * 6)
+    def place(self, axes_deg: Sequence[float], speeds_deg_s: Sequence[float] = (0.0,) * 6) -> None:
+        """Put the arm at `axes_deg`, at rest or turning at `speeds_deg_s` (before a trial, or
+        after the cell has not stepped)."""
+        for joint, q, v in zip(self.joints, axes_deg, speeds_deg_s, strict=True):
+            self.client.resetJointState(self.body, joint, math.radians(q), math.radians(v))
+        self.drive(axes_deg, speeds_deg_s)
 
     def drive(self, axes_deg: Sequence[float], velocities_deg_s: Sequence[float]) -> None:
         """The joints' targets for the next physics step: the axes (deg) and their speeds (deg/s)."""

@@ -123,6 +123,8 @@ class Cable:
         # the point mass at half a segment.
         i_eff = inertia + m * (seg / 2) ** 2
         self.damping = 2 * model.damping_ratio * math.sqrt(self.stiffness * i_eff)
+        # At rest: the links' mean speed below 1 mm/s (kinetic_energy, J).
+        self.rest_energy = 0.5 * m * n * 0.001**2
 
     def apply_bending(self) -> None:
         """Set each joint's spring-damper torque from its rotation away from the rest shape."""
@@ -194,8 +196,8 @@ def settle(client: BulletClient, cable: Cable, dt_s: float, before_step=None) ->
     `before_step` runs before each step (the other bodies' drives)."""
     previous = 0.0
     rising = False
-    # At rest: the links' mean speed below 1 mm/s, after at least a third of the settling time.
-    rest_energy = 0.5 * cable.segment_mass * len(cable.joints) * 0.001**2
+    # At rest after at least a third of the settling time.
+    rest_energy = cable.rest_energy
     steps = round(cable.model.settle_s / dt_s)
     for step in range(steps):
         if before_step is not None:

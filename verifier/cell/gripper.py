@@ -159,11 +159,22 @@ class Gripper:
             ],
         )
 
-    def place(self, joints: np.ndarray) -> None:
-        """Put the gantry at `joints`, at rest (before a trial: moved there, it would overshoot)."""
-        for i, q in enumerate(joints):
-            self.client.resetJointState(self.body, i, float(q), 0.0)
-        self.drive(joints, np.zeros(6))
+    def place(self, joints: np.ndarray, velocities: np.ndarray | None = None) -> None:
+        """Put the gantry at `joints`, at rest or moving at `velocities` (before a trial, or
+        after the cell has not stepped: moved there, it would overshoot)."""
+        velocities = np.zeros(6) if velocities is None else velocities
+        for i, (q, v) in enumerate(zip(joints, velocities, strict=True)):
+            self.client.resetJointState(self.body, i, float(q), float(v))
+        self.drive(joints, velocities)
+
+    def jaws_at_rest(self) -> bool:
+        """Whether both jaws stand still at the end of their travel that the valves command."""
+        target = self.stroke_m if self.closing else 0.0
+        for joint in self.JAWS:
+            q, v, *_ = self.client.getJointState(self.body, joint)
+            if abs(q - target) > 1e-4 or abs(v) > 1e-4:
+                return False
+        return True
 
     def drive(self, joints: np.ndarray, velocities: np.ndarray) -> None:
         """The gantry's targets for the next physics step."""

@@ -57,6 +57,9 @@ class Physics:
     solver_iterations: int = 10
     contact_erp: float = 0.02  # the default flings a pinched cable at up to 80 m/s
     friction_erp: float = 0.02
+    # Not stepped while the cable hangs still and the robot stays clear of it (CellSim.
+    # _cable_rests); False steps every physics step, as a reference.
+    skip_while_resting: bool = True
 
 
 @dataclass(frozen=True)
@@ -249,6 +252,9 @@ class CellSim:
         self.arm.place(self.start_axes if axes is None else axes)
         self.time_s = time_s
         self._axes = None if axes is None else tuple(axes)
+        self._resting = False  # the physics not stepped while the cable rests (_cable_rests)
+        self._rest_budget_m = 0.0
+        self._pushed = False  # something other than the robot pushes the cable (push_cable)
         self._joints_now = joints
         rng = np.random.default_rng([self.seed, 1])
         self.b1 = ReflexSwitching(self.reflex, rng)
@@ -337,19 +343,26 @@ class CellSim:
         t0 = self.time_s
         found = len(self.switches)
         axis_speed = (goal - start) / (steps * dt)
-        for k in range(1, steps + 1):
-            now = start + (goal - start) * (k / steps)
-            joints = self._joints(now)
-            velocity = (joints - self._joints_now) / dt
-            self._joints_now = joints
-            self.gripper.drive(joints, velocity)
-            self.arm.drive(now, axis_speed)
-            if self.cable is not None:
-                self.cable.apply_bending()
-            self.client.stepSimulation()
-            self.time_s = t0 + k * dt
-            self._sense()
-            self._watch_contacts()
+        if self._cable_rests(start, goal):
+            self._follow_resting(start, goal, steps, axis_speed)
+        else:
+            self._resting = False
+            for k in range(1, steps + 1):
+                now = start + (goal - start) * (k / steps)
+                joints = self._joints(now)
+                velocity = (joints - self._joints_now) / dt
+                self._joints_now = joints
+                # Known: a position-controlled joint reaches its target before the step and
+                # moves on at the target speed for the step, so the robot ends each step one
+                # step (4 ms) ahead of the axes when the barriers look (docs/model-assumptions.md).
+                self.gripper.drive(joints, velocity)
+                self.arm.drive(now, axis_speed)
+                if self.cable is not None:
+                    self.cable.apply_bending()
+                self.client.stepSimulation()
+                self.time_s = t0 + k * dt
+                self._sense()
+                self._watch_contacts()
         self._axes = axes
         if self.gui:  # watchable: no faster than real time
             ahead = (self.time_s - self._sim_start) - (time.perf_counter() - self._wall_start)
@@ -357,10 +370,97 @@ class CellSim:
                 time.sleep(ahead)
         return self.switches[found:]
 
+    # While the cable hangs still and nothing of the robot comes within this distance of it,
+    # nothing can move it: the cell does not step the physics (_cable_rests).
+    REST_CLEARANCE_M = 0.02
+    # Farther than any point of the arm or the gripper lies from an axis that turns it (m): the
+    # KR 15's reach is 1.5 m, the gripper's tips 0.2 m beyond the flange.
+    ROBOT_RADIUS_M = 2.0
+
+    def _cable_rests(self, start: np.ndarray, goal: np.ndarray) -> bool:
+        """Whether the cable stays as it is while the robot moves from `start` to `goal`
+        (axes, deg): it hangs still (its links slower than 1 mm/s on average, as at the end of
+        settling), the jaws stand at the end of their travel, and no point of the arm or the
+        gripper comes within REST_CLEARANCE_M of it on the way (none travels farther than the
+        axes' turn times ROBOT_RADIUS_M). Then stepping the physics would only keep the cable
+        where it hangs, and the cell does not step it (`_follow_resting`): most of a trial's
+        approach and scan costs no physics. The clearance once measured lasts until the
+        robot's travel since has used it up (`_rest_budget_m`)."""
+        cable = self.cable
+        if cable is None or not self.physics.skip_while_resting or self.gui:
+            return False
+        travel = float(np.abs(np.radians(goal - start)).sum()) * self.ROBOT_RADIUS_M
+        if self._pushed:  # forces wait for the next step: step it, then ask again
+            self._pushed = False
+            self._resting = False
+            return False
+        if not self.gripper.jaws_at_rest():
+            self._resting = False
+            return False
+        if self._resting and travel <= self._rest_budget_m:
+            self._rest_budget_m -= travel
+            return True
+        clearance = self._clearance()
+        if clearance - self.REST_CLEARANCE_M < travel:
+            self._resting = False
+            return False
+        if not self._resting:
+            if cable.kinetic_energy() >= cable.rest_energy:
+                return False
+            cable.stop()  # it hangs still from here
+            self._resting = True
+        self._rest_budget_m = clearance - self.REST_CLEARANCE_M - travel
+        return True
+
+    def push_cable(self) -> None:
+        """Say that something other than the robot pushes the cable (a fault's external forces,
+        verifier.trial.faults): the physics is stepped from the next tick on, until the cable
+        hangs still again, though the robot is far from it."""
+        self._pushed = True
+
+    # How far _clearance looks (m): farther, the budget is just this (a longer look costs more
+    # than it saves).
+    CLEARANCE_RANGE_M = 0.06
+
+    def _clearance(self) -> float:
+        """The distance between the cable and the nearest part of the arm or the gripper (m), as
+        their bodies stand; at most CLEARANCE_RANGE_M."""
+        nearest = self.CLEARANCE_RANGE_M
+        for body in (self.gripper.body, self.arm.body):
+            points = self.client.getClosestPoints(self.cable.body, body, nearest)
+            if points:
+                nearest = min(nearest, *(point[8] for point in points))
+        return nearest
+
+    def _follow_resting(
+        self, start: np.ndarray, goal: np.ndarray, steps: int, axis_speed: np.ndarray
+    ) -> None:
+        """The robot's move from `start` to `goal` while the cable rests: the barriers look at
+        each physics step's time from where the stepped robot would stand, and the robot is
+        placed where the physics would have put it at `goal`, moving at the tick's speed, for
+        the physics to take over from there. Stepped, the robot stands one step ahead of the
+        axes (the `follow` loop's note), and so it does here: at each step, at the axes of the
+        next."""
+        dt = self.physics.dt_s
+        t0 = self.time_s
+        for k in range(1, steps + 1):
+            ahead = start + (goal - start) * ((k + 1) / steps)
+            pose = self.tcp_world(ahead)
+            self.time_s = t0 + k * dt
+            self._sense(pose[:3, :3], pose[:3, 3] * MM)
+        past = goal + axis_speed * dt
+        joints = self._joints(goal)
+        self.gripper.place(self._joints(past), (joints - self._joints_now) / (steps * dt))
+        self.arm.place(past, axis_speed)
+        self._joints_now = joints
+
     # --- sensors and readings ----------------------------------------------------------------
 
-    def _sense(self) -> None:
-        r, p = self.gripper.tcp()
+    def _sense(self, r: np.ndarray | None = None, p: np.ndarray | None = None) -> None:
+        """The barriers at the end of a physics step, the TCP turned by `r` at `p` (m, world;
+        by default where the gripper stands)."""
+        if r is None:
+            r, p = self.gripper.tcp()
         seen, covered = None, 0.0
         if self._rays_may_hit(r, p):
             body = self.cable.body

@@ -469,6 +469,7 @@ class SwingingCable(Fault):
         if self.pushed or controller.time_s < self.at_s - 1e-9:
             return
         self.pushed = True
+        sim.push_cable()
         cell, cable = sim.cell, sim.cable
         along = cell.eta if self.direction == "eta" else cell.xi
         push = rotate(cell.robot.base.frame.rotation, along)  # the base stands vertical
