@@ -89,3 +89,25 @@ def test_the_workers_die_with_the_sweep(tree, tmp_path, how):
         assert code == 128 + signal.SIGTERM
     if how != "KILL":  # a killed process cannot clean up; the kernel still ends its workers
         assert not list(tmp_path.glob("krlgen-sweep-*")), "the rebuilt programs' folder stayed"
+
+
+@pytest.mark.slow
+def test_sigterm_ends_a_sweep_in_one_process_as_cleanly(tree, tmp_path):
+    # With --jobs 1 the trials run in the command's own process: SIGTERM killed it outright,
+    # exit -15, and the folder of the rebuilt programs stayed in TMPDIR.
+    process = subprocess.Popen(
+        [str(KRLGEN), "verify", str(tree), "--trials", "40", "--jobs", "1"]
+        + ["--vary", "skill.recheck_empty_scan=false"],
+        env={**os.environ, "TMPDIR": str(tmp_path)},
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not list(tmp_path.glob("krlgen-sweep-*/condition0")):
+        time.sleep(0.1)
+    assert list(tmp_path.glob("krlgen-sweep-*")), "the sweep did not rebuild its program"
+    time.sleep(1.0)  # into the trials
+    process.send_signal(signal.SIGTERM)
+    assert process.wait(timeout=30) == 128 + signal.SIGTERM
+    assert not list(tmp_path.glob("krlgen-sweep-*")), "the rebuilt programs' folder stayed"

@@ -295,16 +295,26 @@ def sweep(
     results: list[TrialResult] = []
     show = progress and sys.stderr.isatty()
     jobs = worker_count(jobs, len(work))
-    if cluster is not None:
-        from verifier.experiments.cluster import on_cluster
+    # SIGTERM ends the sweep like Ctrl-C however its trials run (in this process too: a
+    # one-process sweep killed by it left its rebuilt programs' folder behind).
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminated)
+    except ValueError:  # not the main thread: leave SIGTERM as it is
+        previous = None
+    try:
+        if cluster is not None:
+            from verifier.experiments.cluster import on_cluster
 
-        results = on_cluster(work, cluster, show)
-    elif jobs <= 1:
-        for n, job in enumerate(work, 1):
-            results.append(run_trial(job))
-            _progress(show, n, len(work))
-    else:
-        results = _in_workers(work, jobs, show)
+            results = on_cluster(work, cluster, show)
+        elif jobs <= 1:
+            for n, job in enumerate(work, 1):
+                results.append(run_trial(job))
+                _progress(show, n, len(work))
+        else:
+            results = _in_workers(work, jobs, show)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
     if show:
         sys.stderr.write("\n")
     for result in results:
@@ -322,14 +332,10 @@ def _terminated(signum, frame) -> None:
 
 def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
     """The trials in `jobs` forked processes, in order. Whatever ends the sweep early (Ctrl-C,
-    SIGTERM, an error) kills the workers at once rather than letting them run the trials still
+    SIGTERM, which `sweep` turns into Terminated, an error) kills the workers at once rather than letting them run the trials still
     queued; a worker whose parent dies, even by SIGKILL, is killed by the kernel (_worker_start)."""
     import multiprocessing
 
-    try:
-        previous = signal.signal(signal.SIGTERM, _terminated)
-    except ValueError:  # not the main thread: leave SIGTERM as it is
-        previous = None
     pool = ProcessPoolExecutor(
         max_workers=jobs,
         mp_context=multiprocessing.get_context("fork"),
@@ -348,9 +354,6 @@ def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
             process.kill()
         pool.shutdown(wait=False, cancel_futures=True)
         raise
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
     pool.shutdown()
     return results
 
