@@ -10,6 +10,7 @@ from krlgen.model.cell import load_cell
 from krlgen.model.diagnostics import InputError
 from support import SAMPLES
 from verifier.experiments.sweep import (
+    TrialResult,
     cell_with,
     conditions_of,
     parse_vary,
@@ -20,6 +21,7 @@ from verifier.experiments.sweep import (
 )
 
 CELL = load_cell(SAMPLES / "cell.yaml")
+CELL_FOLDER = SAMPLES  # for sweeps whose trials are faked: never read
 
 
 @pytest.mark.parametrize(
@@ -242,3 +244,27 @@ def test_a_sweep_starts_no_more_workers_than_trials_or_cores(monkeypatch):
     monkeypatch.setattr("os.cpu_count", lambda: 16)
     assert worker_count(100, 4) == 4
     assert worker_count(8, 400) == 8
+
+
+def _fake_trial(job: tuple) -> TrialResult:
+    """A trial that runs nothing: its outcome is S, its cycle time its trial number."""
+    _, _, condition, k, seed, *_ = job
+    return TrialResult(condition, k, seed, "S", 1, True, False, float(k))
+
+
+def test_finished_trials_are_not_run_again_and_take_their_place_in_order(monkeypatch):
+    ran = []
+    monkeypatch.setattr(
+        "verifier.experiments.sweep.run_trial", lambda job: ran.append(job[2:4]) or _fake_trial(job)
+    )
+    conditions = conditions_of(CELL, parse_vary(("skill.v_scan=0.2,0.3",)))
+    before = [
+        TrialResult(1, 2, trial_seed(4, 1, 2), "U"),
+        TrialResult(0, 0, trial_seed(4, 0, 0), "f"),
+    ]
+    arrived = []
+    sweep(conditions, CELL_FOLDER, 3, 4, jobs=1, finished=before, arrived=arrived.append)
+    assert ran == [(0, 1), (0, 2), (1, 0), (1, 1)]
+    assert [(r.condition, r.trial) for r in arrived] == ran  # the new ones only
+    assert [r.outcome for r in conditions[0].results] == ["f", "S", "S"]
+    assert [(r.trial, r.outcome) for r in conditions[1].results] == [(0, "S"), (1, "S"), (2, "U")]

@@ -18,12 +18,13 @@ import socket
 import tempfile
 import threading
 import uuid
+from collections.abc import Callable
 from contextlib import contextmanager, suppress
 from dataclasses import dataclass
 from pathlib import Path
 
 from krlgen.model.diagnostics import KrlgenError
-from verifier.experiments.sweep import TrialResult, _progress, _terminated, run_trial
+from verifier.experiments.sweep import TrialResult, _terminated, run_trial
 
 # How long the scheduler may take to answer before its address counts as unreachable.
 CONNECT_TIMEOUT_S = 5.0
@@ -159,10 +160,12 @@ def _reason(exc: BaseException) -> str:
     return f"no Dask scheduler answers there ({type(exc).__name__}: {str(exc)[:120]})"
 
 
-def on_cluster(work: list[tuple], client, show: bool) -> list[TrialResult]:
-    """The trials of `work` (sweep's jobs) on `client`'s cluster, in the order of `work`, the
-    progress shown as they finish. Whatever ends the sweep early (Ctrl-C, SIGTERM, an error)
-    cancels the trials still queued or running."""
+def on_cluster(
+    work: list[tuple], client, arrived: Callable[[TrialResult], None] | None = None
+) -> list[TrialResult]:
+    """The trials of `work` (sweep's jobs) on `client`'s cluster, in the order of `work`; each
+    result is handed to `arrived`, here, as it comes back. Whatever ends the sweep early
+    (Ctrl-C, SIGTERM, an error) cancels the trials still queued or running."""
     programs: dict[Path, ProgramFiles | Path] = {}
     sent = []
     for job in work:
@@ -177,7 +180,7 @@ def on_cluster(work: list[tuple], client, show: bool) -> list[TrialResult]:
         return TrialResult(condition, k, seed, None, crash=f"KilledWorker: {exc}")
 
     names = [f"{job[2]}-{job[3]}" for job in work]
-    return _mapped(run_sent_trial, sent, names, client, show, killed)
+    return _mapped(run_sent_trial, sent, names, client, killed, arrived)
 
 
 def run_sent_fault(job: tuple):
@@ -202,13 +205,14 @@ def faults_on_cluster(cell, folder: Path, seed: int, names, client, **trial_opti
         why = f"the trial crashed: KilledWorker: {exc}"
         return FaultTrial(names[n], None, expected, False, why)
 
-    return _mapped(run_sent_fault, sent, list(names), client, False, killed)
+    return _mapped(run_sent_fault, sent, list(names), client, killed)
 
 
-def _mapped(function, jobs: list[tuple], names: list[str], client, show: bool, killed) -> list:
+def _mapped(function, jobs: list[tuple], names: list[str], client, killed, arrived=None) -> list:
     """`function` of each job on the cluster, the results in the order of `jobs`; `killed(n,
-    exc)` stands for the result of a job that killed its workers. The progress is shown as
-    they finish; whatever ends it early (Ctrl-C, SIGTERM, an error) cancels what is left."""
+    exc)` stands for the result of a job that killed its workers. Each result is handed to
+    `arrived` as it comes back; whatever ends it early (Ctrl-C, SIGTERM, an error) cancels what
+    is left."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
@@ -228,7 +232,7 @@ def _mapped(function, jobs: list[tuple], names: list[str], client, show: bool, k
         )
         index = {future.key: n for n, future in enumerate(futures)}
         results: list = [None] * len(jobs)
-        for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
+        for future in as_completed(futures, loop=client.loop):
             n = index[future.key]
             try:
                 results[n] = future.result()
@@ -242,7 +246,8 @@ def _mapped(function, jobs: list[tuple], names: list[str], client, show: bool, k
                     f"the cluster cannot run the trials: {type(exc).__name__}: {first} (is the "
                     "same krlgen installed beside the scheduler and every worker?)"
                 ) from None
-            _progress(show, done, len(jobs))
+            if arrived is not None:
+                arrived(results[n])
     except BaseException:
         client.cancel(futures)
         raise

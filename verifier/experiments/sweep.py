@@ -14,7 +14,8 @@ import os
 import signal
 import sys
 import traceback
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -268,15 +269,23 @@ def sweep(
     faults: tuple[str, ...] = (),
     model_uncertainty: bool = False,
     cluster=None,
+    finished: Iterable[TrialResult] = (),
+    arrived: Callable[[TrialResult], None] | None = None,
 ) -> list[Condition]:
     """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes,
     or on the workers of `cluster` (a distributed.Client, verifier.experiments.cluster) if given;
     with `coverage` each result carries its lines run (verifier.trial.coverage.merge adds them up).
     Every trial has the `faults` (names, verifier.trial.faults) injected; with
     `model_uncertainty` each draws the model's uncertain parameters (verifier.experiments.
-    uncertainty), except those the condition varies."""
+    uncertainty), except those the condition varies.
+
+    The trials of `finished` (results of an earlier run of the same study, from its journal:
+    verifier.experiments.journal) are not run again. `arrived` is called here, in this process,
+    with each new result as it finishes, in the order they finish. Each condition gets its
+    results in the order of its trials, however they finished."""
     from verifier.experiments.uncertainty import draw
 
+    done = {(r.condition, r.trial): r for r in finished}
     numbers = [only_trial] if only_trial is not None else list(range(trials))
     work = [
         (
@@ -291,9 +300,18 @@ def sweep(
         )
         for i, c in enumerate(conditions)
         for k in numbers
+        if (i, k) not in done
     ]
-    results: list[TrialResult] = []
+    results: list[TrialResult] = list(done.values())
+    total = len(results) + len(work)
     show = progress and sys.stderr.isatty()
+
+    def arrive(result: TrialResult) -> None:
+        results.append(result)
+        if arrived is not None:
+            arrived(result)
+        _progress(show, len(results), total)
+
     jobs = worker_count(jobs, len(work))
     # SIGTERM ends the sweep like Ctrl-C however its trials run (in this process too: a
     # one-process sweep killed by it left its rebuilt programs' folder behind).
@@ -302,22 +320,21 @@ def sweep(
     except ValueError:  # not the main thread: leave SIGTERM as it is
         previous = None
     try:
-        if cluster is not None:
+        if cluster is not None and work:
             from verifier.experiments.cluster import on_cluster
 
-            results = on_cluster(work, cluster, show)
+            on_cluster(work, cluster, arrive)
         elif jobs <= 1:
-            for n, job in enumerate(work, 1):
-                results.append(run_trial(job))
-                _progress(show, n, len(work))
+            for job in work:
+                arrive(run_trial(job))
         else:
-            results = _in_workers(work, jobs, show)
+            _in_workers(work, jobs, arrive)
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
     if show:
         sys.stderr.write("\n")
-    for result in results:
+    for result in sorted(results, key=lambda r: (r.condition, r.trial)):
         conditions[result.condition].results.append(result)
     return conditions
 
@@ -330,10 +347,11 @@ def _terminated(signum, frame) -> None:
     raise Terminated(128 + signum)
 
 
-def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
-    """The trials in `jobs` forked processes, in order. Whatever ends the sweep early (Ctrl-C,
-    SIGTERM, which `sweep` turns into Terminated, an error) kills the workers at once rather than letting them run the trials still
-    queued; a worker whose parent dies, even by SIGKILL, is killed by the kernel (_worker_start)."""
+def _in_workers(work: list[tuple], jobs: int, arrived: Callable[[TrialResult], None]) -> None:
+    """The trials in `jobs` forked processes, each result handed to `arrived` as it finishes.
+    Whatever ends the sweep early (Ctrl-C, SIGTERM, which `sweep` turns into Terminated, an
+    error) kills the workers at once rather than letting them run the trials still queued; a
+    worker whose parent dies, even by SIGKILL, is killed by the kernel (_worker_start)."""
     import multiprocessing
 
     pool = ProcessPoolExecutor(
@@ -342,11 +360,11 @@ def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
         initializer=_worker_start,
         initargs=(os.getpid(),),
     )
-    results = []
     try:
-        for n, result in enumerate(pool.map(run_trial, work, chunksize=1), 1):
-            results.append(result)
-            _progress(show, n, len(work))
+        # As they finish, not in order: a trial done while an earlier one still runs is
+        # journaled at once, and an interrupt loses only the trials still running.
+        for future in as_completed([pool.submit(run_trial, job) for job in work]):
+            arrived(future.result())
     except BaseException:
         # The executor has no way to stop running work; its processes are its own (CPython
         # 3.8 to 3.13 keep them in _processes).
@@ -355,7 +373,6 @@ def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
     pool.shutdown()
-    return results
 
 
 def _worker_start(parent: int) -> None:
