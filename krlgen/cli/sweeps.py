@@ -6,10 +6,11 @@ from __future__ import annotations
 import os
 from contextlib import contextmanager
 from pathlib import Path
+from typing import NoReturn
 
 import click
 
-from krlgen.cli.errors import bad_input, fail, finish, written
+from krlgen.cli.errors import bad_input, end, fail, finish, written
 from krlgen.model.diagnostics import InputError
 
 
@@ -162,6 +163,50 @@ def write_coverage(report_dir: str, measured: tuple) -> None:
     coverage.write_listings(Path(report_dir), *measured)
 
 
+def opened_journal(folder: Path, study, resume: bool, total: int) -> tuple:
+    """The study's journal in the report folder, and the trials it holds already: a new one
+    (replacing any there) or, with `resume`, the one there reopened (a new one, with a note,
+    where there is none). Another study's journal ends the command, exit 2."""
+    from verifier.experiments import journal
+
+    path = folder / journal.JOURNAL
+    try:
+        if not resume:
+            return journal.start(path, study), []
+        resumed = journal.resume(path, study)
+    except journal.JournalError as exc:
+        fail(f"krlgen verify: {exc}")
+    if not resumed.found:
+        click.echo(f"note: --resume: {path} holds no study yet: running all of it", err=True)
+    else:
+        if resumed.cut_short:
+            click.echo(
+                f"note: the last line of {path} was cut short (the study ended while writing "
+                "it): its trial runs again",
+                err=True,
+            )
+        done = len(resumed.finished)
+        rest = f"running the other {total - done}" if done < total else "nothing left to run"
+        click.echo(f"resumed: {done} of {total} trials already done ({path}), {rest}", err=True)
+    return resumed.journal, resumed.finished
+
+
+def interrupted(exc: BaseException, done: int, total: int, journal) -> NoReturn:
+    """Ctrl-C or SIGTERM ended the sweep: say how far it got and how to finish it; exit 130 or
+    143 (128 + the signal), as a shell reports a process its signal ended."""
+    import signal
+
+    code = exc.code if isinstance(exc, SystemExit) else 128 + signal.SIGINT
+    how = (
+        f"; they are in {journal.path}: the same command with --resume runs the other "
+        f"{total - done}"
+        if journal is not None
+        else ""
+    )
+    click.echo(f"krlgen verify: interrupted after {done} of {total} trials{how}", err=True)
+    end(code)
+
+
 def verify_sweep(
     krc,
     cell_file,
@@ -177,13 +222,18 @@ def verify_sweep(
     model_uncertainty=False,
     operation=None,
     scheduler=None,
+    resume=False,
 ):
     """--trials/--vary: the sweep's table (or JSON) and report; exit 1 when a trial crashed or
-    failed silently, else 0. With `scheduler` (an address) the trials run on that cluster."""
+    failed silently, else 0. With `scheduler` (an address) the trials run on that cluster. With
+    `report_dir` each trial goes into the study's journal as it finishes; with `resume` the
+    trials the journal holds are taken from it, not run again."""
     import json
     import tempfile
 
+    from verifier.experiments.journal import JournalError
     from verifier.experiments.sweep import (
+        Terminated,
         cell_with,
         conditions_of,
         parse_vary,
@@ -195,9 +245,11 @@ def verify_sweep(
 
     try:
         cell, folder, notes = locate(Path(krc), cell_file)
+        as_built = cell
         if operation:
             cell = cell_with(cell, operation)
-        conditions = conditions_of(cell, parse_vary(vary))
+        varied = parse_vary(vary)
+        conditions = conditions_of(cell, varied)
     except InputError as exc:
         bad_input(exc, "krlgen verify: nothing verified")
     if only_trial is not None and only_trial >= trials > 1:
@@ -216,19 +268,54 @@ def verify_sweep(
         for note in notes:
             click.echo(f"note: {note}", err=True)
         jobs = jobs or os.cpu_count() or 1
-        sweep(
-            conditions,
-            folder,
-            trials,
-            seed,
-            jobs,
-            progress=not as_json,
-            only_trial=only_trial,
-            coverage=coverage,
-            faults=faults,
-            model_uncertainty=model_uncertainty,
-            cluster=client,
-        )
+        total = len(conditions) * (1 if only_trial is not None else trials)
+        journal, finished = None, []
+        if report_dir:
+            from verifier.experiments.journal import Study, cell_digest, programs_digest
+
+            study = Study(
+                seed=seed,
+                vary=[[key, values] for key, values in varied],
+                trials=trials,
+                trial=only_trial,
+                faults=list(faults),
+                model_uncertainty=model_uncertainty,
+                coverage=coverage,
+                operation=operation or {},
+                cell=cell_digest(as_built),
+                programs=programs_digest([c.folder or folder for c in conditions]),
+            )
+            journal, finished = opened_journal(Path(report_dir), study, resume, total)
+        arrived = [len(finished)]
+
+        def keep(result) -> None:
+            arrived[0] += 1
+            if journal is not None:
+                journal.append(result)
+
+        try:
+            sweep(
+                conditions,
+                folder,
+                trials,
+                seed,
+                jobs,
+                progress=not as_json,
+                only_trial=only_trial,
+                coverage=coverage,
+                faults=faults,
+                model_uncertainty=model_uncertainty,
+                cluster=client,
+                finished=finished,
+                arrived=keep,
+            )
+        except JournalError as exc:
+            fail(f"krlgen verify: {exc}")
+        except (KeyboardInterrupt, Terminated) as exc:
+            interrupted(exc, arrived[0], total, journal)
+        finally:
+            if journal is not None:
+                journal.close()
         summaries = [c.summary() for c in conditions]
         every = [r for c in conditions for r in c.results]
         lines = None

@@ -58,6 +58,12 @@ from verifier.controller.values import KrlRuntimeError
     help="Replay trial K of the sweep with this --seed and --vary, alone.",
 )
 @click.option(
+    "--resume",
+    is_flag=True,
+    help="Finish the sweep whose journal is in --report DIR (DIR/trials.jsonl, written as its "
+    "trials finish): run only the trials it has not finished.",
+)
+@click.option(
     "--coverage",
     is_flag=True,
     help="Report which lines of the .src files ran, over all trials (annotated listings in "
@@ -101,6 +107,7 @@ def command(
     jobs: int | None,
     scheduler: str | None,
     only_trial: int | None,
+    resume: bool,
     coverage: bool,
     fault_names: tuple[str, ...] | None,
     model_uncertainty: bool,
@@ -127,17 +134,29 @@ def command(
         operation["operation.override"] = override
     if stops:
         operation["operation.stops"] = [{"at": a, "duration": d} for a, d in stops]
+    swept = trials is not None or vary or only_trial is not None or model_uncertainty
+    if resume:
+        if not swept or every_fault or commissioning:
+            fail(
+                "krlgen verify: --resume finishes an interrupted sweep (--trials, --vary, "
+                "--model-uncertainty): not one trial, --faults all or --commissioning"
+            )
+        if only_trial is not None:
+            fail("krlgen verify: --trial K runs one trial of each condition: nothing to resume")
+        if not report_dir:
+            fail(
+                "krlgen verify: --resume needs --report DIR: the sweep's journal is "
+                "DIR/trials.jsonl"
+            )
     if commissioning:
-        others = trials is not None or vary or only_trial is not None or model_uncertainty
-        if others or every_fault or fault_names is not None or gui or operation:
+        if swept or every_fault or fault_names is not None or gui or operation:
             fail(
                 "krlgen verify: --commissioning runs its own stages: not with --trials, --vary, "
                 "--trial, --model-uncertainty, --fault(s), --gui, --mode, --override or --stop"
             )
         verify_commissioning(krc, cell_file, seed, as_json)
     if every_fault:
-        sweep_options = trials is not None or vary or only_trial is not None or model_uncertainty
-        if fault_names is not None or sweep_options or gui:
+        if fault_names is not None or swept or gui:
             fail(
                 "krlgen verify: --faults all runs each fault alone, once: not with --fault, "
                 "--trials, --vary, --trial, --model-uncertainty or --gui"
@@ -152,7 +171,7 @@ def command(
             operation,
             scheduler=scheduler_of("verify", jobs, scheduler),
         )
-    if trials is not None or vary or only_trial is not None or model_uncertainty:
+    if swept:
         verify_sweep(
             krc,
             cell_file,
@@ -168,6 +187,7 @@ def command(
             model_uncertainty=model_uncertainty,
             operation=operation,
             scheduler=scheduler_of("verify", jobs, scheduler),
+            resume=resume,
         )
     try:
         cell, folder, notes = locate(Path(krc), cell_file)

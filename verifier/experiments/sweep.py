@@ -332,8 +332,8 @@ def sweep(
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
-    if show:
-        sys.stderr.write("\n")
+        if show:  # the progress bar's line ends, also when the sweep is interrupted
+            sys.stderr.write("\n")
     for result in sorted(results, key=lambda r: (r.condition, r.trial)):
         conditions[result.condition].results.append(result)
     return conditions
