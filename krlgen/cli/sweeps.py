@@ -289,9 +289,9 @@ def verify_sweep(
         arrived = [len(finished)]
 
         def keep(result) -> None:
-            arrived[0] += 1
             if journal is not None:
                 journal.append(result)
+            arrived[0] += 1
 
         try:
             sweep(

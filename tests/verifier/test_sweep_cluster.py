@@ -232,3 +232,25 @@ def test_a_sweep_without_scheduler_does_not_import_distributed(tree):
         [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, check=True
     )
     assert out.stdout.split() == ["0", "False"], out.stderr
+
+
+def test_a_study_on_the_cluster_is_journaled_and_resumed_there(tree, cluster, run_cli, tmp_path):
+    # The results come back from the workers in any order; the command's process journals
+    # them as they come, and a resumed study on the cluster runs the missing ones only.
+    sweep = [tree, "--trials", "6", "--seed", "9"]
+    here = trials_of(run_cli, tmp_path, "here", *sweep, "--jobs", "1")
+    address = ["--scheduler", cluster.scheduler_address]
+    there = trials_of(run_cli, tmp_path, "there", *sweep, *address)
+    journal = (tmp_path / "there" / "trials.jsonl").read_bytes().split(b"\n")
+    assert sorted(json.loads(line)["trial"] for line in journal[1:-1]) == list(range(6))
+    (tmp_path / "cut").mkdir()
+    (tmp_path / "cut" / "trials.jsonl").write_bytes(b"\n".join(journal[:3]) + b"\n")
+    result = run_cli("verify", *sweep, *address, "--json", "--report", tmp_path / "cut", "--resume")
+    assert exit_code_of(result) == 0, result.output
+    assert "resumed: 2 of 6 trials already done" in result.stderr
+    rows = [
+        json.loads(line) for line in (tmp_path / "cut" / "trials.jsonl").read_text().splitlines()
+    ]
+    assert sorted(row["trial"] for row in rows[1:]) == list(range(6))  # the 4 missing ones ran
+    resumed = json.loads(result.stdout), json.loads((tmp_path / "cut" / "trials.json").read_text())
+    assert resumed == there == here
