@@ -207,6 +207,35 @@ def interrupted(exc: BaseException, done: int, total: int, journal) -> NoReturn:
     end(code)
 
 
+def replay_names(conditions: list) -> list[str]:
+    """The file of each condition's replay of `--trial K --report`: `replay.gif` for one
+    condition, else `replay_<n>_<key>=<value>_....gif` (the keys whose value differs between the
+    conditions; n, the condition's number in trials.json, keeps them in the study's order)."""
+    import re
+
+    if len(conditions) == 1:
+        return ["replay.gif"]
+    common = {
+        k for k, v in conditions[0].vary.items() if all(c.vary.get(k) == v for c in conditions)
+    }
+    width = len(str(len(conditions) - 1))
+    names = []
+    for n, c in enumerate(conditions):
+        label = "_".join(f"{k}={v}" for k, v in c.vary.items() if k not in common)
+        names.append(f"replay_{n:0{width}d}_{re.sub(r'[^A-Za-z0-9._=+-]', '_', label)}.gif")
+    return names
+
+
+def write_replays(folder: Path, conditions: list, recorders: dict) -> None:
+    """The replay of each condition's recorded trial (`--trial K --report`) into `folder`."""
+    from verifier.trial.report import write_replay
+
+    for n, name in enumerate(replay_names(conditions)):
+        recorder = recorders[n]
+        if recorder.frames:  # a trial that crashed before its first tick has none
+            write_replay(folder / name, recorder.frames, recorder.replay_every * recorder.tick_s)
+
+
 def verify_sweep(
     krc,
     cell_file,
@@ -286,6 +315,12 @@ def verify_sweep(
                 programs=programs_digest([c.folder or folder for c in conditions]),
             )
             journal, finished = opened_journal(Path(report_dir), study, resume, total)
+        # --trial K --report: its trial of each condition recorded, for its replay
+        recorders = None
+        if report_dir and only_trial is not None:
+            from verifier.trial.report import TrialRecorder
+
+            recorders = {n: TrialRecorder(c.cell) for n, c in enumerate(conditions)}
         arrived = [len(finished)]
 
         def keep(result) -> None:
@@ -308,6 +343,7 @@ def verify_sweep(
                 cluster=client,
                 finished=finished,
                 arrived=keep,
+                recorders=recorders,
             )
         except JournalError as exc:
             fail(f"krlgen verify: {exc}")
@@ -365,6 +401,8 @@ def verify_sweep(
             from verifier.trial.report import write_sweep_pictures
 
             write_sweep_pictures(out, conditions)
+            if recorders:
+                write_replays(out, conditions, recorders)
             write_maps(out, conditions)  # a study of two keys or more: a map per pair
             with open(out / "trials.csv", "w", encoding="utf-8") as f:
                 f.write(

@@ -225,10 +225,11 @@ def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list
     return notes
 
 
-def run_trial(job: tuple) -> TrialResult:
+def run_trial(job: tuple, recorder=None) -> TrialResult:
     """One trial in a worker; a crash of the trial is caught and reported, not raised. The
     faults named in the job get their parameters from the condition's cell; the model's drawn
-    parameters (if any) are set in that cell first."""
+    parameters (if any) are set in that cell first. A `recorder` (verifier.trial.verify.trial's)
+    is attached to the trial."""
     from verifier.trial.faults import faults_for
     from verifier.trial.verify import trial
 
@@ -237,7 +238,7 @@ def run_trial(job: tuple) -> TrialResult:
         if drawn:
             cell = cell_with(cell, drawn)
         faults = faults_for(cell, fault_names)
-        verdict = trial(cell, folder, seed, coverage=coverage, faults=faults)
+        verdict = trial(cell, folder, seed, recorder=recorder, coverage=coverage, faults=faults)
     except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the sweep
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(last.filename).name}:{last.lineno}"
@@ -271,6 +272,7 @@ def sweep(
     cluster=None,
     finished: Iterable[TrialResult] = (),
     arrived: Callable[[TrialResult], None] | None = None,
+    recorders: dict | None = None,
 ) -> list[Condition]:
     """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes,
     or on the workers of `cluster` (a distributed.Client, verifier.experiments.cluster) if given;
@@ -281,8 +283,11 @@ def sweep(
 
     The trials of `finished` (results of an earlier run of the same study, from its journal:
     verifier.experiments.journal) are not run again. `arrived` is called here, in this process,
-    with each new result as it finishes, in the order they finish. Each condition gets its
-    results in the order of its trials, however they finished."""
+    with each new result as it finishes, in the order they finish. The trials of the conditions
+    in `recorders` ({condition: recorder}, with `only_trial`) run in this process with the
+    condition's recorder attached (verifier.trial.report's TrialRecorder: the replay of
+    `--trial K --report`). Each condition gets its results in the order of its trials, however
+    they finished."""
     from verifier.experiments.uncertainty import draw
 
     done = {(r.condition, r.trial): r for r in finished}
@@ -302,8 +307,11 @@ def sweep(
         for k in numbers
         if (i, k) not in done
     ]
+    recorders = recorders or {}
+    recorded = [job for job in work if job[2] in recorders]
+    work = [job for job in work if job[2] not in recorders]
     results: list[TrialResult] = list(done.values())
-    total = len(results) + len(work)
+    total = len(results) + len(recorded) + len(work)
     show = progress and sys.stderr.isatty()
 
     def arrive(result: TrialResult) -> None:
@@ -320,6 +328,8 @@ def sweep(
     except ValueError:  # not the main thread: leave SIGTERM as it is
         previous = None
     try:
+        for job in recorded:
+            arrive(run_trial(job, recorders[job[2]]))
         if cluster is not None and work:
             from verifier.experiments.cluster import on_cluster
 
