@@ -14,7 +14,8 @@ import os
 import signal
 import sys
 import traceback
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -224,10 +225,11 @@ def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list
     return notes
 
 
-def run_trial(job: tuple) -> TrialResult:
+def run_trial(job: tuple, recorder=None) -> TrialResult:
     """One trial in a worker; a crash of the trial is caught and reported, not raised. The
     faults named in the job get their parameters from the condition's cell; the model's drawn
-    parameters (if any) are set in that cell first."""
+    parameters (if any) are set in that cell first. A `recorder` (verifier.trial.verify.trial's)
+    is attached to the trial."""
     from verifier.trial.faults import faults_for
     from verifier.trial.verify import trial
 
@@ -236,7 +238,7 @@ def run_trial(job: tuple) -> TrialResult:
         if drawn:
             cell = cell_with(cell, drawn)
         faults = faults_for(cell, fault_names)
-        verdict = trial(cell, folder, seed, coverage=coverage, faults=faults)
+        verdict = trial(cell, folder, seed, recorder=recorder, coverage=coverage, faults=faults)
     except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the sweep
         last = traceback.extract_tb(exc.__traceback__)[-1]
         where = f"{Path(last.filename).name}:{last.lineno}"
@@ -268,15 +270,27 @@ def sweep(
     faults: tuple[str, ...] = (),
     model_uncertainty: bool = False,
     cluster=None,
+    finished: Iterable[TrialResult] = (),
+    arrived: Callable[[TrialResult], None] | None = None,
+    recorders: dict | None = None,
 ) -> list[Condition]:
     """Run `trials` trials of every condition (or just trial `only_trial`) on `jobs` processes,
     or on the workers of `cluster` (a distributed.Client, verifier.experiments.cluster) if given;
     with `coverage` each result carries its lines run (verifier.trial.coverage.merge adds them up).
     Every trial has the `faults` (names, verifier.trial.faults) injected; with
     `model_uncertainty` each draws the model's uncertain parameters (verifier.experiments.
-    uncertainty), except those the condition varies."""
+    uncertainty), except those the condition varies.
+
+    The trials of `finished` (results of an earlier run of the same study, from its journal:
+    verifier.experiments.journal) are not run again. `arrived` is called here, in this process,
+    with each new result as it finishes, in the order they finish. The trials of the conditions
+    in `recorders` ({condition: recorder}, with `only_trial`) run in this process with the
+    condition's recorder attached (verifier.trial.report's TrialRecorder: the replay of
+    `--trial K --report`). Each condition gets its results in the order of its trials, however
+    they finished."""
     from verifier.experiments.uncertainty import draw
 
+    done = {(r.condition, r.trial): r for r in finished}
     numbers = [only_trial] if only_trial is not None else list(range(trials))
     work = [
         (
@@ -291,23 +305,46 @@ def sweep(
         )
         for i, c in enumerate(conditions)
         for k in numbers
+        if (i, k) not in done
     ]
-    results: list[TrialResult] = []
+    recorders = recorders or {}
+    recorded = [job for job in work if job[2] in recorders]
+    work = [job for job in work if job[2] not in recorders]
+    results: list[TrialResult] = list(done.values())
+    total = len(results) + len(recorded) + len(work)
     show = progress and sys.stderr.isatty()
-    jobs = worker_count(jobs, len(work))
-    if cluster is not None:
-        from verifier.experiments.cluster import on_cluster
 
-        results = on_cluster(work, cluster, show)
-    elif jobs <= 1:
-        for n, job in enumerate(work, 1):
-            results.append(run_trial(job))
-            _progress(show, n, len(work))
-    else:
-        results = _in_workers(work, jobs, show)
-    if show:
-        sys.stderr.write("\n")
-    for result in results:
+    def arrive(result: TrialResult) -> None:
+        results.append(result)
+        if arrived is not None:
+            arrived(result)
+        _progress(show, len(results), total)
+
+    jobs = worker_count(jobs, len(work))
+    # SIGTERM ends the sweep like Ctrl-C however its trials run (in this process too: a
+    # one-process sweep killed by it left its rebuilt programs' folder behind).
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminated)
+    except ValueError:  # not the main thread: leave SIGTERM as it is
+        previous = None
+    try:
+        for job in recorded:
+            arrive(run_trial(job, recorders[job[2]]))
+        if cluster is not None and work:
+            from verifier.experiments.cluster import on_cluster
+
+            on_cluster(work, cluster, arrive)
+        elif jobs <= 1:
+            for job in work:
+                arrive(run_trial(job))
+        else:
+            _in_workers(work, jobs, arrive)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+        if show:  # the progress bar's line ends, also when the sweep is interrupted
+            sys.stderr.write("\n")
+    for result in sorted(results, key=lambda r: (r.condition, r.trial)):
         conditions[result.condition].results.append(result)
     return conditions
 
@@ -320,27 +357,24 @@ def _terminated(signum, frame) -> None:
     raise Terminated(128 + signum)
 
 
-def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
-    """The trials in `jobs` forked processes, in order. Whatever ends the sweep early (Ctrl-C,
-    SIGTERM, an error) kills the workers at once rather than letting them run the trials still
-    queued; a worker whose parent dies, even by SIGKILL, is killed by the kernel (_worker_start)."""
+def _in_workers(work: list[tuple], jobs: int, arrived: Callable[[TrialResult], None]) -> None:
+    """The trials in `jobs` forked processes, each result handed to `arrived` as it finishes.
+    Whatever ends the sweep early (Ctrl-C, SIGTERM, which `sweep` turns into Terminated, an
+    error) kills the workers at once rather than letting them run the trials still queued; a
+    worker whose parent dies, even by SIGKILL, is killed by the kernel (_worker_start)."""
     import multiprocessing
 
-    try:
-        previous = signal.signal(signal.SIGTERM, _terminated)
-    except ValueError:  # not the main thread: leave SIGTERM as it is
-        previous = None
     pool = ProcessPoolExecutor(
         max_workers=jobs,
         mp_context=multiprocessing.get_context("fork"),
         initializer=_worker_start,
         initargs=(os.getpid(),),
     )
-    results = []
     try:
-        for n, result in enumerate(pool.map(run_trial, work, chunksize=1), 1):
-            results.append(result)
-            _progress(show, n, len(work))
+        # As they finish, not in order: a trial done while an earlier one still runs is
+        # journaled at once, and an interrupt loses only the trials still running.
+        for future in as_completed([pool.submit(run_trial, job) for job in work]):
+            arrived(future.result())
     except BaseException:
         # The executor has no way to stop running work; its processes are its own (CPython
         # 3.8 to 3.13 keep them in _processes).
@@ -348,11 +382,7 @@ def _in_workers(work: list[tuple], jobs: int, show: bool) -> list[TrialResult]:
             process.kill()
         pool.shutdown(wait=False, cancel_futures=True)
         raise
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
     pool.shutdown()
-    return results
 
 
 def _worker_start(parent: int) -> None:
