@@ -196,8 +196,6 @@ def settle(client: BulletClient, cable: Cable, dt_s: float, before_step=None) ->
     `before_step` runs before each step (the other bodies' drives)."""
     previous = 0.0
     rising = False
-    # At rest after at least a third of the settling time.
-    rest_energy = cable.rest_energy
     steps = round(cable.model.settle_s / dt_s)
     for step in range(steps):
         if before_step is not None:
@@ -205,7 +203,7 @@ def settle(client: BulletClient, cable: Cable, dt_s: float, before_step=None) ->
         cable.apply_bending()
         client.stepSimulation()
         energy = cable.kinetic_energy()
-        if step > steps // 3 and energy < rest_energy:
+        if step > steps // 3 and energy < cable.rest_energy:  # after a third at least
             break
         if energy < previous and rising:
             cable.stop()

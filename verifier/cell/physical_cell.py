@@ -346,7 +346,7 @@ class CellSim:
         if self._cable_rests(start, goal):
             self._follow_resting(start, goal, steps, axis_speed)
         else:
-            self._resting = False
+            self._resting = False  # stepped: it must hang still again before it rests
             for k in range(1, steps + 1):
                 now = start + (goal - start) * (k / steps)
                 joints = self._joints(now)
@@ -392,17 +392,14 @@ class CellSim:
         travel = float(np.abs(np.radians(goal - start)).sum()) * self.ROBOT_RADIUS_M
         if self._pushed:  # forces wait for the next step: step it, then ask again
             self._pushed = False
-            self._resting = False
             return False
         if not self.gripper.jaws_at_rest():
-            self._resting = False
             return False
         if self._resting and travel <= self._rest_budget_m:
             self._rest_budget_m -= travel
             return True
         clearance = self._clearance()
         if clearance - self.REST_CLEARANCE_M < travel:
-            self._resting = False
             return False
         if not self._resting:
             if cable.kinetic_energy() >= cable.rest_energy:
