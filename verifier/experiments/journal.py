@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -72,10 +73,7 @@ class Study:
         return json.loads(json.dumps({"journal": FORMAT, **asdict(self)}, default=str))
 
     def conditions(self) -> int:
-        count = 1
-        for _, values in self.vary:
-            count *= len(values)
-        return count
+        return math.prod(len(values) for _, values in self.vary)
 
     def numbers(self) -> list[int]:
         """The trial numbers each condition runs."""
