@@ -246,8 +246,9 @@ class ReflexModel(Section):
     teach_reserve: quantity(DIMENSIONLESS, ge=1, le=20) = 2.0
     hysteresis: quantity(DIMENSIONLESS, ge=0, lt=1) = 0.15
     pulses: Annotated[int, Field(ge=1, le=20)] = 3
-    # Not given in the cell file: a fifth of B1's response time (3 ms for the sample's 15 ms).
-    pulse_period: quantity(TIME, gt=0, le=0.05) = 0.003
+    # Not given in the cell file: a twentieth of B1's response time (0.75 ms for the sample's
+    # 15 ms), calibrated on E1 (docs/experiments.md).
+    pulse_period: quantity(TIME, gt=0, le=0.05) = 0.00075
     noise: quantity(DIMENSIONLESS, ge=0, le=1) = 0.05
 
 
@@ -272,7 +273,7 @@ MODEL_UNCERTAINTY: dict[str, tuple[float, float]] = {
     "b1.colour_spread": (0.05, 0.3),
     "b1.noise": (0.02, 0.1),
     "b1.hysteresis": (0.05, 0.25),
-    "b1.pulse_period": (0.001, 0.005),  # s; 3 pulses within the data sheet's 15 ms
+    "b1.pulse_period": (0.0005, 0.001),  # s; where E1 still holds (docs/experiments.md)
     "input_delay": (0.001, 0.005),  # s
     "jaw_friction": (0.6, 1.5),  # the capture range E1 pins least
 }

@@ -209,7 +209,9 @@ def test_a_scan_past_a_resting_cable_costs_few_physics_steps_and_sees_the_same()
     assert few < every / 4
     assert [s[2] for s in resting] == [s[2] for s in stepped] == [True, False]
     for (_, t_rest, _), (_, t_step, _) in zip(resting, stepped, strict=True):
-        assert t_rest == pytest.approx(t_step, abs=0.0035)  # within one of B1's 3 ms pulses
+        # Within 1 mm of the cable's place at 0.2 m/s: stepped, the settled cable still creeps
+        # (its links under 1 mm/s), which the resting cell leaves out.
+        assert t_rest == pytest.approx(t_step, abs=0.005)
 
 
 def test_a_swinging_cable_is_stepped_while_it_swings(sim):
@@ -258,6 +260,43 @@ def test_the_generated_program_picks_the_physical_cable(tmp_path: Path, sim):
     assert "interrupt" in kinds and "input" in kinds
 
 
+@pytest.mark.parametrize("skip", [False, True], ids=["stepped", "resting"])
+def test_the_gripper_stands_at_the_axes_when_the_barriers_look(skip):
+    # The barriers look at the end of each physics step: from where the controller's axes put
+    # the TCP at that time (interpolated within the tick), not one step (4 ms, 0.8 mm at
+    # 0.2 m/s) ahead of them. Stepped, the gripper's body stands there; resting, the cell
+    # computes the pose, and places the body at the tick's end.
+    start = CELL.skill.start
+    with CellSim(CELL, seed=SEED, physics=Physics(skip_while_resting=skip)) as s:
+        axes = path_axes(s, line((start.x, start.y), (start.x, start.y + 300), 0.2))
+        s.reset(axes[0])
+        looked = []
+        sense = s._sense
+
+        def looking(r=None, p=None):
+            if p is None:
+                p = s.gripper.tcp()[1]
+            looked.append((s.time_s, p * 1000))
+            sense(r, p)
+
+        s._sense = looking
+        worst_body = 0.0
+        for k, a in enumerate(axes):
+            s.follow(TICK * k, a)
+            body = s.gripper.tcp()[1] * 1000
+            worst_body = max(worst_body, float(np.linalg.norm(body - s.tcp_world(a)[:3, 3])))
+        worst = 0.0
+        for time_s, p in looked:
+            tick, within = divmod(time_s / TICK, 1.0)
+            k = int(tick) if within > 1e-6 else int(tick) - 1
+            within = (time_s - TICK * k) / TICK
+            a = np.array(axes[k]) + (np.array(axes[k + 1]) - axes[k]) * within
+            worst = max(worst, float(np.linalg.norm(p - s.tcp_world(a)[:3, 3])))
+        assert len(looked) == 3 * (len(axes) - 1)
+        assert worst < 0.05
+        assert worst_body < 0.05
+
+
 def test_the_arms_links_stand_where_the_kinematics_put_them(sim):
     scan(sim, 0.2)
     axes = sim.arm.axes_deg()
@@ -273,10 +312,9 @@ def test_the_arm_follows_the_axes_with_the_gripper_on_its_flange(sim):
     axes = path_axes(sim, line((start.x, start.y), (start.x + 40, start.y + 200), 0.2))
     sim.reset(axes[0])
     drive(sim, axes)
-    # One physics step ahead of the interpolated setpoint, as the gantry: 0.8 mm at 0.2 m/s
-    # (a known error of the model, docs/model-assumptions.md).
+    # At the interpolated setpoint, as the gantry (one step ahead would be 0.8 mm at 0.2 m/s).
     commanded = flange_pose(sim.model, axes[-1])[:3, 3]
-    assert np.linalg.norm(sim.arm.link_pose(Arm.FLANGE)[:3, 3] * 1000 - commanded) < 1.0
+    assert np.linalg.norm(sim.arm.link_pose(Arm.FLANGE)[:3, 3] * 1000 - commanded) < 0.05
     tool = sim._tool.copy()
     tool[:3, 3] /= 1000
     mount = sim.arm.link_pose(Arm.FLANGE) @ tool

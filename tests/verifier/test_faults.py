@@ -204,9 +204,10 @@ def test_a_flicker_of_b1_is_ignored_and_the_cable_picked_in_one_try(program):
 
 
 def test_a_cable_whose_only_pulse_is_as_short_as_a_flicker_is_still_picked(program):
-    # A marginal, noisy B1 (parameters drawn from the model's uncertainty, seed 0 of a 4-trial
-    # sweep): the cable's only pulse is one cycle long. Discarded as a flicker, the skill found
-    # nothing (RES_NOTHING); kept as a candidate, it is taken when the line ends.
+    # A marginal, noisy B1 (parameters drawn once from the model's uncertainty): in this trial
+    # (trial_seed(1, 0, 4), the first of 24 whose pulse is one cycle long) the cable's only
+    # pulse is one cycle long. Discarded as a flicker, the skill found nothing (RES_NOTHING);
+    # kept as a candidate, it is taken when the line ends.
     from verifier.experiments.sweep import cell_with
 
     marginal = {
@@ -220,7 +221,7 @@ def test_a_cable_whose_only_pulse_is_as_short_as_a_flicker_is_still_picked(progr
         "simulation.input_delay": 0.0017439685505752952,
         "simulation.jaw_friction": 1.2283511056021292,
     }
-    verdict = trial(cell_with(CELL, marginal), program, 3831201730, until_s=30.0)
+    verdict = trial(cell_with(CELL, marginal), program, 877150602, until_s=30.0)
     assert verdict.program_result_name == "RES_OK" and verdict.outcome == "S"
     (begin,) = times(verdict, "interrupt", number=B1_BEGIN)
     (end,) = times(verdict, "interrupt", number=B1_END)
@@ -228,9 +229,10 @@ def test_a_cable_whose_only_pulse_is_as_short_as_a_flicker_is_still_picked(progr
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("k", [6, 11, 12])
+@pytest.mark.parametrize("k", [11, 24, 92])
 def test_a_cable_the_fast_scan_missed_is_found_by_a_slow_pass_before_the_step(tmp_path, k):
-    # E1 at 0.8 m/s, trial k: B1 misses the cable in the first scan (its pulse too short).
+    # E1 at 0.8 m/s, trial k: the program misses the cable in the first scan (B1's pulse on
+    # black tape is shorter than the 12 ms cycle and falls between two of them).
     # Stepping d_max closer on that silence brings the jaw tips past the cable, which the next
     # scan sweeps into: the paper's skill (skill.recheck_empty_scan false) does not pick it up.
     # The default skill scans the line again at V_CONFIRM before the step, and finds it there.
@@ -239,7 +241,9 @@ def test_a_cable_the_fast_scan_missed_is_found_by_a_slow_pass_before_the_step(tm
     seed = trial_seed(1, 3, k)
     papers = cell_with(CELL, {"skill.v_scan": 0.8, "skill.recheck_empty_scan": False})
     before = trial(papers, program_of(papers, tmp_path / "paper"), seed, until_s=30.0)
-    assert before.outcome == "U" and before.program_result_name == "RES_TOO_LARGE"
+    # The jaws drag the cable along (too large) or push it out of their reach (grasp failed).
+    assert before.outcome == "U"
+    assert before.program_result_name in ("RES_TOO_LARGE", "RES_GRASP_FAILED")
 
     fast = cell_with(CELL, {"skill.v_scan": 0.8})
     verdict = trial(fast, program_of(fast, tmp_path / "default"), seed, until_s=30.0)

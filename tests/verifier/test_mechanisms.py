@@ -18,6 +18,7 @@ import pytest
 
 TRIALS = "16"
 SEED = "3"
+FIRST_SCANS = 64
 
 
 @pytest.fixture(scope="module")
@@ -132,8 +133,13 @@ def test_a_laser_spot_can_slip_between_the_wires_of_a_bundle_an_infrared_spot_se
 @pytest.mark.slow
 def test_fast_scans_miss_black_tape_more_often_than_white_with_krlgens_skill(built):
     # B1's responsiveness on the surface (the paper: white best, black worst), as the default
-    # skill meets it at 0.8 m/s: the first scan sees nothing more often on black tape. The
-    # slow pass over the empty line then finds the cable, so the outcomes need not show it.
+    # skill meets it at 0.8 m/s: the first scan sees nothing more often on black tape. B1 itself
+    # switches on both, but black tape's pulse (about 8.5 mm, 11 ms at 0.8 m/s) is shorter than
+    # the KR C1's 12 ms cycle, and a pulse that begins and ends between two cycles never reaches
+    # an interrupt; white PVC's (about 11.4 mm, 14 ms) always does. The slow pass over the
+    # empty line then finds the cable, so the outcomes need not show it. A miss is a few trials
+    # in a hundred (5 of 64 on black tape, none on white): 16 trials would show it only by
+    # chance, so the first scans alone (1.5 s of a trial) run 64 times.
     from verifier.experiments.sweep import cell_with, trial_seed
     from verifier.trial.verify import locate, trial
 
@@ -142,13 +148,15 @@ def test_fast_scans_miss_black_tape_more_often_than_white_with_krlgens_skill(bui
     for surface in ("black_tape", "white_pvc"):
         varied = cell_with(cell, {"cable.surface": surface, "skill.v_scan": 0.8})
         missed = 0
-        for k in range(int(TRIALS)):
+        for k in range(FIRST_SCANS):
             verdict = trial(varied, folder, trial_seed(int(SEED), 0, k), until_s=1.5)
-            # The first scan is the first motion; it ends without a rise of B1's input when
-            # B1 missed the cable in it.
-            scan_end = next(e["t"] for e in verdict.events if e["kind"] == "motion_end")
+            # The first scan is the first motion; it ends without B1's begin interrupt when
+            # the program never saw the cable in it.
+            scan_end = next(
+                (e["t"] for e in verdict.events if e["kind"] == "motion_end"), verdict.cycle_time_s
+            )
             missed += not any(
-                e["kind"] == "input" and e["index"] == varied.io.b1_in and e["value"]
+                e["kind"] == "interrupt" and e["number"] == varied.skill.interrupts.b1_begin
                 for e in verdict.events
                 if e["t"] < scan_end
             )

@@ -74,11 +74,13 @@ def test_the_sensitivity_is_taught_with_reserve_on_a_bright_cable_and_at_most_th
     assert reached == pytest.approx(OPTICS.teach_reserve)
 
 
-def crossing(peak: float, v_mm_s: float, seeds: int = 200, noise: float = 0.05):
+def crossing(
+    peak: float, v_mm_s: float, seeds: int = 200, noise: float = 0.05, hysteresis: float = 0.15
+):
     """B1's output for a 13 mm cable passing its spot at 73.5 mm with `peak` excess gain in the
     middle, over `seeds` pulse phases and noise draws: the mean middle of the two edges (mm,
     after the cable's centre) and the share of passes it switched at all."""
-    optics = ReflexOptics(noise=noise)
+    optics = ReflexOptics(noise=noise, hysteresis=hysteresis)
     shape = coverage(optics.spot_radius_mm(73.5, 100.0), 13.0)
     middles, seen = [], 0
     for seed in range(seeds):
@@ -107,7 +109,8 @@ def test_with_more_excess_gain_the_middle_of_the_edges_lags_less():
 
 
 def test_well_above_the_threshold_the_delay_is_the_pulses_and_within_the_data_sheets_maximum():
-    middle, seen = crossing(10.0, 200.0, seeds=50, noise=0.0)
+    # (Without hysteresis: switching off at a lower light moves the middle along the motion too.)
+    middle, seen = crossing(10.0, 200.0, seeds=50, noise=0.0, hysteresis=0.0)
     assert seen == 1.0
     delay_s = middle / 200.0
     n, period = OPTICS.pulses, OPTICS.pulse_period_s
@@ -115,8 +118,10 @@ def test_well_above_the_threshold_the_delay_is_the_pulses_and_within_the_data_sh
 
 
 def test_near_the_threshold_a_fast_pulse_is_missed():
+    # 5 % above the threshold at its peak, the cable keeps the light above it only briefly at
+    # 0.8 m/s: with the noise, three pulses in a row often do not agree.
     _, clear = crossing(2.0, 800.0)
-    _, marginal = crossing(1.1, 800.0)
+    _, marginal = crossing(1.05, 800.0)
     assert clear == 1.0 and marginal < 0.9
 
 

@@ -191,10 +191,10 @@ def test_a_varied_key_that_changes_the_program_runs_a_rebuilt_program(built, run
         in result.stderr
     )
     assert "latency_compensation=False changes" not in result.stderr
-    # The compensated program moves the measured middle back against the scan: a smaller error.
-    assert abs(compensated["grasp_error_mm"]["eta"]["mean"]) < abs(
-        plain["grasp_error_mm"]["eta"]["mean"]
-    )
+    # The compensated program moves the measured middle back against the scan (by v times the
+    # nominal 22 ms, more than the model's latency: it over-corrects, docs/experiments.md).
+    shift = compensated["grasp_error_mm"]["eta"]["mean"] - plain["grasp_error_mm"]["eta"]["mean"]
+    assert shift < -1.0
 
 
 class _FirstSwitch:

@@ -37,8 +37,9 @@ from krlgen.model.cell import B1_SPOTS
 # and its plausible range are in docs/cell-file.md (simulation.b1).
 REMISSION = {"black_tape": 0.35, "coloured_bundle": 0.8, "white_pvc": 0.88}
 WHITE_CARD = 0.9  # the reference target of the data sheet's range
-# The emitter's pulse period where the cell file says nothing, as a share of the response time.
-PULSE_SHARE = 0.2
+# The emitter's pulse period where the cell file says nothing, as a share of the response time:
+# calibrated on E1 (docs/experiments.md), 0.75 ms for the paper's 15 ms.
+PULSE_SHARE = 0.05
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,7 @@ class ReflexOptics:
     teach_reserve: float = 2.0  # the excess gain the technician sets on the taught cable
     hysteresis: float = 0.15  # switches off below (1 - hysteresis) x the switching-on light
     pulses: int = 3  # consecutive pulses the evaluation needs before its output switches
-    pulse_period_s: float = 0.003  # the emitter's pulses; pulses x period <= the response time
+    pulse_period_s: float = 0.00075  # the emitter's pulses; pulses x period <= the response time
     noise: float = 0.05  # relative standard deviation of one pulse's received light
 
     def spot_radius_mm(self, d_mm: float, range_max: float) -> float:

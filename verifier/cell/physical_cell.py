@@ -347,16 +347,21 @@ class CellSim:
             self._follow_resting(start, goal, steps, axis_speed)
         else:
             self._resting = False  # stepped: it must hang still again before it rests
+            before = start
             for k in range(1, steps + 1):
                 now = start + (goal - start) * (k / steps)
                 joints = self._joints(now)
                 velocity = (joints - self._joints_now) / dt
+                # A position-controlled joint reaches its target at once and then moves on at
+                # the target speed for the step (Bullet's motor: the velocity it solves for is
+                # the position error over dt plus the target velocity). Targeted where the step
+                # begins, at the step's speed, the robot ends the step where the axes are when
+                # the barriers look; targeted at the step's end, it would stand one step (4 ms)
+                # ahead of them and hide 4 ms of every barrier's latency.
+                self.gripper.drive(self._joints_now, velocity)
+                self.arm.drive(before, axis_speed)
                 self._joints_now = joints
-                # Known: a position-controlled joint reaches its target before the step and
-                # moves on at the target speed for the step, so the robot ends each step one
-                # step (4 ms) ahead of the axes when the barriers look (docs/model-assumptions.md).
-                self.gripper.drive(joints, velocity)
-                self.arm.drive(now, axis_speed)
+                before = now
                 if self.cable is not None:
                     self.cable.apply_bending()
                 self.client.stepSimulation()
@@ -433,22 +438,18 @@ class CellSim:
         self, start: np.ndarray, goal: np.ndarray, steps: int, axis_speed: np.ndarray
     ) -> None:
         """The robot's move from `start` to `goal` while the cable rests: the barriers look at
-        each physics step's time from where the stepped robot would stand, and the robot is
-        placed where the physics would have put it at `goal`, moving at the tick's speed, for
-        the physics to take over from there. Stepped, the robot stands one step ahead of the
-        axes (the `follow` loop's note), and so it does here: at each step, at the axes of the
-        next."""
+        each physics step's time from where the axes put the TCP then, as the stepped robot
+        stands, and the robot is placed at `goal`, moving at the tick's speed, for the physics
+        to take over from there."""
         dt = self.physics.dt_s
         t0 = self.time_s
         for k in range(1, steps + 1):
-            ahead = start + (goal - start) * ((k + 1) / steps)
-            pose = self.tcp_world(ahead)
+            pose = self.tcp_world(start + (goal - start) * (k / steps))
             self.time_s = t0 + k * dt
             self._sense(pose[:3, :3], pose[:3, 3] * MM)
-        past = goal + axis_speed * dt
         joints = self._joints(goal)
-        self.gripper.place(self._joints(past), (joints - self._joints_now) / (steps * dt))
-        self.arm.place(past, axis_speed)
+        self.gripper.place(joints, (joints - self._joints_now) / (steps * dt))
+        self.arm.place(goal, axis_speed)
         self._joints_now = joints
 
     # --- sensors and readings ----------------------------------------------------------------
