@@ -150,11 +150,17 @@ class ReflexSwitching:
         self._count = 0  # consecutive pulses on the other side of the threshold
         self._next_s = float(rng.uniform(0.0, self.period_s))  # the pulses' phase
 
-    def sample(self, time_s: float, dt_s: float, light_at) -> list[Switch]:
+    def sample(self, time_s: float, dt_s: float, light_at, dark: bool = False) -> list[Switch]:
         """The pulses of the step that ends at `time_s`: `light_at(u)` is the excess gain at
-        the share u (0..1) of the step; the switchings they cause."""
+        the share u (0..1) of the step; the switchings they cause. `dark`: no light comes back
+        in the whole step (`light_at` is 0 throughout), so an output that is off stays off."""
         o = self.optics
         switches = []
+        if dark and not self.on:  # every pulse of the step sees nothing: none counts
+            while self._next_s <= time_s + 1e-12:
+                self._next_s += self.period_s
+                self._count = 0
+            return switches
         begin = time_s - dt_s
         while self._next_s <= time_s + 1e-12:
             t = self._next_s

@@ -482,7 +482,7 @@ class CellSim:
             offset = before[0] + (seen[0] - before[0]) * u
             return self._light(offset, before[1] + (seen[1] - before[1]) * u)
 
-        for switch in self.b1.sample(self.time_s, dt, light_at):
+        for switch in self.b1.sample(self.time_s, dt, light_at, dark=seen is None):
             self.switches.append(("B1", switch.time_s, switch.value))
         self._seen_before = seen
         switch = self.b2.sample(self.time_s, covered)
