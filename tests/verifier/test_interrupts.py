@@ -168,3 +168,17 @@ def test_an_edge_is_seen_between_2_and_14_ms_after_the_input_changes(tmp_path):
         delays.append(fired - at)
     assert all(0.002 - 1e-9 <= d <= 0.014 + 1e-9 for d in delays)
     assert max(delays) - min(delays) > 0.005
+
+
+def test_a_pulse_that_begins_and_ends_between_two_ticks_fires_no_interrupt(tmp_path):
+    # Conditions are evaluated once per 12 ms tick (docs/model-assumptions.md, "Inputs"): an
+    # input that is TRUE for 8 ms between two evaluations was never TRUE for the interrupt,
+    # while the same 8 ms across an evaluation fires it.
+    body = "  INTERRUPT DECL 21 WHEN $IN[5] DO ON_A()\n  INTERRUPT ON 21\n  WAIT SEC 0.3\n"
+    hits = {}
+    for name, at in (("between", 0.0965), ("across", 0.1045)):
+        folder = tmp_path / name
+        folder.mkdir()
+        c, _ = run(folder, body, inputs=[(at, 5, True), (at + 0.008, 5, False)])
+        hits[name] = data(c, "HITS")
+    assert hits == {"between": 0, "across": 1}

@@ -262,6 +262,9 @@ class SystemState:
         return self.inputs_seen[index]
 
     def sample_inputs(self) -> None:
+        # The inputs as the tick's evaluation of the interrupt conditions sees them: a change
+        # and its reversal between two ticks leave the level as it was, so a pulse shorter than
+        # a tick can fire no interrupt (assumed: no edge latch; docs/model-assumptions.md).
         for index, changes in self._changes.items():
             while changes and changes[0][0] <= self.controller.time_s + 1e-12:
                 _, value = changes.pop(0)
