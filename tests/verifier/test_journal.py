@@ -10,7 +10,7 @@ from dataclasses import replace
 import pytest
 
 from krlgen import __version__
-from verifier.experiments.journal import JournalError, Study, resume, start
+from verifier.experiments.journal import JournalError, Study, model_digest, resume, start
 from verifier.experiments.sweep import TrialResult, trial_seed
 
 STUDY = Study(
@@ -88,6 +88,7 @@ def test_a_last_line_cut_short_is_dropped_and_its_trial_runs_again(tmp_path):
         ({"cell": "d" * 64}, "the cell is not the one it ran"),
         ({"programs": "q" * 64}, "the program is not the one it ran (built again or edited since)"),
         ({"krlgen": "9.9"}, f"it was written by krlgen {__version__}, this is krlgen 9.9"),
+        ({"model": "m" * 64}, "krlgen's model of the cell is not the one it ran (its code changed"),
     ],
 )
 def test_a_journal_of_another_study_is_refused_naming_what_differs(tmp_path, change, said):
@@ -192,4 +193,16 @@ def test_header_holds_what_defines_the_study(tmp_path):
         "cell": "c" * 64,
         "programs": "p" * 64,
         "krlgen": __version__,
+        "model": model_digest(),
     }
+
+
+def test_the_models_digest_is_of_the_verifiers_code(tmp_path):
+    # Same code, same digest (a resumed study in another process agrees); a journal written
+    # before this field existed, as one of an older model, is refused, not resumed.
+    assert model_digest() == model_digest.__wrapped__()
+    path = tmp_path / "trials.jsonl"
+    header = {k: v for k, v in STUDY.header().items() if k != "model"}
+    path.write_text(json.dumps(header) + "\n")
+    with pytest.raises(JournalError, match="krlgen's model of the cell is not the one it ran"):
+        resume(path, STUDY)

@@ -4,7 +4,8 @@ interrupted study had not finished.
 
 Line 1 is the header: what defines the study (krlgen's version, the seed, the conditions, the
 trials, the faults, --model-uncertainty, --coverage, the operator's mode, override and stops,
-and digests of the cell and of every condition's program). Each further line is one trial's
+and digests of the cell, of every condition's program and of the model's code: a study journaled
+before a change of the physics or the controller model is not resumed with the changed one). Each further line is one trial's
 TrialResult, in the order the trials finished; its condition and trial number say which trial it
 is, and its seed is checked against the one the study draws for it. The command's own process
 writes the lines as the results arrive, from local processes or a cluster alike, each with one
@@ -19,7 +20,8 @@ import hashlib
 import json
 import math
 import os
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
+from functools import lru_cache
 from pathlib import Path
 from typing import Self
 
@@ -43,6 +45,7 @@ DEFINING = {
     "operation": "--mode/--override/--stop",
     "cell": "the cell",
     "programs": "the program",
+    "model": "the model",
 }
 
 
@@ -67,6 +70,7 @@ class Study:
     cell: str  # digest of the cell as validated (cell_digest)
     programs: str  # digest of each condition's program files (programs_digest)
     krlgen: str = __version__
+    model: str = field(default_factory=lambda: model_digest())  # the model's code (model_digest)
 
     def header(self) -> dict:
         """The journal's first line, as JSON reads it back (lists, not tuples)."""
@@ -83,6 +87,23 @@ class Study:
 def cell_digest(cell) -> str:
     """A digest of the cell as validated (its file's content, whatever the layout or comments)."""
     return hashlib.sha256(cell.model_dump_json().encode()).hexdigest()
+
+
+@lru_cache(maxsize=1)
+def model_digest() -> str:
+    """A digest of the code that decides a trial's result beyond the cell and the program: the
+    cell's validation (krlgen.model) and the verifier (parser, controller model, physical cell,
+    trials). The version number alone does not change with the model between releases."""
+    import krlgen.model
+    import verifier
+
+    digest = hashlib.sha256()
+    for package in (krlgen.model, verifier):
+        root = Path(package.__file__).parent
+        for path in sorted(root.rglob("*.py")):
+            digest.update(path.relative_to(root.parent).as_posix().encode() + b"\0")
+            digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def programs_digest(folders: list[Path]) -> str:
@@ -227,6 +248,8 @@ def _difference(key: str, there, here) -> str:
         return "the cell is not the one it ran (its file was changed, or --cell names another)"
     if key == "programs":
         return "the program is not the one it ran (built again or edited since)"
+    if key == "model":
+        return "krlgen's model of the cell is not the one it ran (its code changed since)"
     return f"{DEFINING[key]}: {_shown(key, there)} there, {_shown(key, here)} here"
 
 
