@@ -170,11 +170,10 @@ class Gripper:
     def jaws_at_rest(self) -> bool:
         """Whether both jaws stand still at the end of their travel that the valves command."""
         target = self.stroke_m if self.closing else 0.0
-        for joint in self.JAWS:
-            q, v, *_ = self.client.getJointState(self.body, joint)
-            if abs(q - target) > 1e-4 or abs(v) > 1e-4:
-                return False
-        return True
+        return all(
+            abs(q - target) <= 1e-4 and abs(v) <= 1e-4
+            for q, v, *_ in self.client.getJointStates(self.body, self.JAWS)
+        )
 
     def drive(self, joints: np.ndarray, velocities: np.ndarray) -> None:
         """The gantry's targets for the next physics step."""

@@ -236,7 +236,10 @@ class CellSim:
 
     def _joints(self, axes) -> np.ndarray:
         """The gantry's joints that put the gripper's TCP where `axes` put the robot's."""
-        pose = self.tcp_world(axes)
+        return self._joints_at(self.tcp_world(axes))
+
+    def _joints_at(self, pose: np.ndarray) -> np.ndarray:
+        """The gantry's joints that put the gripper's TCP at `pose` (tcp_world's)."""
         rel = pose[:3, :3] @ self._r0.T  # = Rz(a) Ry(b) Rx(c), small turns away from the start
         a, b, c = (math.radians(v) for v in abc_from_matrix(rel.tolist()))
         return np.array([*(pose[:3, 3] * MM), a, b, c])
@@ -444,10 +447,13 @@ class CellSim:
         dt = self.physics.dt_s
         t0 = self.time_s
         for k in range(1, steps + 1):
-            pose = self.tcp_world(start + (goal - start) * (k / steps))
+            at = start + (goal - start) * (k / steps)
+            pose = self.tcp_world(at)
             self.time_s = t0 + k * dt
             self._sense(pose[:3, :3], pose[:3, 3] * MM)
-        joints = self._joints(goal)
+        if not np.array_equal(at, goal):  # the last step's axes are the goal's, but for rounding
+            pose = self.tcp_world(goal)
+        joints = self._joints_at(pose)
         self.gripper.place(joints, (joints - self._joints_now) / (steps * dt))
         self.arm.place(goal, axis_speed)
         self._joints_now = joints
