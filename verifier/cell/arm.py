@@ -168,8 +168,12 @@ class Arm:
     def place(self, axes_deg: Sequence[float], speeds_deg_s: Sequence[float] = (0.0,) * 6) -> None:
         """Put the arm at `axes_deg`, at rest or turning at `speeds_deg_s` (before a trial, or
         after the cell has not stepped)."""
-        for joint, q, v in zip(self.joints, axes_deg, speeds_deg_s, strict=True):
-            self.client.resetJointState(self.body, joint, math.radians(q), math.radians(v))
+        self.client.resetJointStatesMultiDof(
+            self.body,
+            self.joints,
+            targetValues=[[math.radians(q)] for q in axes_deg],
+            targetVelocities=[[math.radians(v)] for v in speeds_deg_s],
+        )
         self.drive(axes_deg, speeds_deg_s)
 
     def drive(self, axes_deg: Sequence[float], velocities_deg_s: Sequence[float]) -> None:

@@ -163,8 +163,12 @@ class Gripper:
         """Put the gantry at `joints`, at rest or moving at `velocities` (before a trial, or
         after the cell has not stepped: moved there, it would overshoot)."""
         velocities = np.zeros(6) if velocities is None else velocities
-        for i, (q, v) in enumerate(zip(joints, velocities, strict=True)):
-            self.client.resetJointState(self.body, i, float(q), float(v))
+        self.client.resetJointStatesMultiDof(
+            self.body,
+            self._gantry,
+            targetValues=[[float(q)] for q in joints],
+            targetVelocities=[[float(v)] for v in velocities],
+        )
         self.drive(joints, velocities)
 
     def jaws_at_rest(self) -> bool:
@@ -202,14 +206,14 @@ class Gripper:
 
     def feedback(self) -> tuple[bool, bool]:
         """The reed switches of the cylinder: (open, closed), see GripperBuild."""
-        q = [self.client.getJointState(self.body, j)[0] for j in self.JAWS]
+        q = [state[0] for state in self.client.getJointStates(self.body, self.JAWS)]
         opened = all(travel <= self.build.opened_switch_mm * MM for travel in q)
         closed = all(travel >= self.build.closed_switch_mm * MM for travel in q)
         return opened, closed
 
     def gap_m(self) -> float:
         """The distance between the jaws' faces."""
-        q = [self.client.getJointState(self.body, j)[0] for j in self.JAWS]
+        q = [state[0] for state in self.client.getJointStates(self.body, self.JAWS)]
         return self.aperture_m - q[0] - q[1]
 
     def tcp(self) -> tuple[np.ndarray, np.ndarray]:
