@@ -15,7 +15,7 @@ from krlgen.model.cell import load_cell
 from krlgen.model.frames import Frame
 from support import SAMPLES
 from verifier.cell.arm import Arm
-from verifier.cell.bullet import pb
+from verifier.cell.bullet import BulletClient, pb
 from verifier.cell.physical_cell import CellSim, Physics
 from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
 from verifier.controller.krc import Controller
@@ -179,6 +179,28 @@ def test_a_seed_gives_bit_identical_trials():
             runs.append((first, (list(s.switches), list(s.trace), s.cable.polyline().tobytes())))
     assert runs[0] == runs[1]
     assert runs[0][0] == runs[0][1]
+
+
+def test_a_reused_physics_server_gives_the_trial_of_a_new_one():
+    # A closed cell's DIRECT server is emptied and kept for the next cell of the process
+    # (BulletClient): what ran on it before must leave nothing behind.
+    while BulletClient._idle:
+        pb.disconnect(BulletClient._idle.pop())
+
+    def seven() -> tuple:
+        with CellSim(CELL, seed=7) as s:
+            scan(s, 0.4)
+            return s.client.id, list(s.switches), list(s.trace), s.cable.polyline().tobytes()
+
+    new_server, *fresh = seven()
+    assert BulletClient._idle == [new_server]
+    with CellSim(with_surface("black_tape"), seed=3) as other:  # another cell, another scan
+        assert other.client.id == new_server
+        scan(other, 0.8)
+        approach(other)
+    reused, *again = seven()
+    assert reused == new_server
+    assert again == fresh
 
 
 class StepCount:

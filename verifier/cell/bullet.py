@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 import os
 import sys
+from typing import ClassVar
 
 import numpy as np
 
@@ -60,10 +61,22 @@ _NO_SERVER = {
 
 class BulletClient:
     """One PyBullet physics server; `client.loadURDF(...)` is `pb.loadURDF(...,
-    physicsClientId=client.id)`, and likewise for every function that talks to a server."""
+    physicsClientId=client.id)`, and likewise for every function that talks to a server.
+
+    A DIRECT server that is disconnected is emptied (`resetSimulation`) and kept for the next
+    client of the process instead of being shut down: connecting costs about 5 ms, a trial's
+    whole physics about 200 ms, and a sweep's worker builds one cell per trial. An emptied
+    server holds no body, constraint or saved state; every setting the cell relies on (gravity,
+    the solver's parameters) the cell sets again when it builds."""
+
+    _idle: ClassVar[list[int]] = []  # emptied DIRECT servers of this process, at most one
 
     def __init__(self, gui: bool = False):
-        self.id = pb.connect(pb.GUI if gui else pb.DIRECT)
+        self.gui = gui
+        if not gui and BulletClient._idle:
+            self.id = BulletClient._idle.pop()
+        else:
+            self.id = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.id < 0:
             raise RuntimeError("PyBullet could not connect (a GUI may be open already)")
         for name in dir(pb):
@@ -76,9 +89,14 @@ class BulletClient:
         return self.id is not None and bool(pb.isConnected(self.id))
 
     def disconnect(self) -> None:
-        """End this physics server (again: nothing)."""
+        """End this client (again: nothing): a GUI's server is shut down, a DIRECT one emptied
+        and kept for the next client, where none is kept yet."""
         if self.connected:
-            pb.disconnect(self.id)
+            if not self.gui and not BulletClient._idle:
+                pb.resetSimulation(physicsClientId=self.id)
+                BulletClient._idle.append(self.id)
+            else:
+                pb.disconnect(self.id)
         self.id = None
 
 
