@@ -257,6 +257,30 @@ def test_a_swinging_cable_is_stepped_while_it_swings(sim):
     assert min(moved) > 1e-5
 
 
+def test_the_clearance_of_a_resting_cable_skips_only_bodies_beyond_its_range(sim):
+    # While the cable rests, a body whose broadphase box lies beyond CLEARANCE_RANGE_M of the
+    # cable's box is not asked about (CellSim._near_resting_cable): the clearance must be what
+    # asking every body gives, far and near.
+    def asked_every_body() -> float:
+        nearest = sim.CLEARANCE_RANGE_M
+        for body in (sim.gripper.body, sim.arm.body):
+            points = sim.client.getClosestPoints(sim.cable.body, body, nearest)
+            if points:
+                nearest = min(nearest, *(point[8] for point in points))
+        return nearest
+
+    x, y = sim.cable_at(CELL.skill.start.z)
+    skipped = []
+    for d in (400.0, 150.0, 100.0, 80.0, 70.0, 60.0, 50.0):
+        (axes,) = path_axes(sim, [(x - d, y)])
+        sim.reset(axes)
+        sim.follow(TICK, axes)
+        assert sim._resting
+        skipped.append(len(sim._near_resting_cable((sim.gripper.body, sim.arm.body))))
+        assert sim._clearance() == asked_every_body()
+    assert skipped[0] == 0 and skipped[-1] > 0  # far, nothing asked; near, the gripper
+
+
 def test_a_different_seed_draws_a_different_cable(sim):
     with CellSim(CELL, seed=SEED + 1) as other:
         assert other.fixture_mm != sim.fixture_mm

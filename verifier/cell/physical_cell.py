@@ -256,6 +256,7 @@ class CellSim:
         self.time_s = time_s
         self._axes = None if axes is None else tuple(axes)
         self._resting = False  # the physics not stepped while the cable rests (_cable_rests)
+        self._resting_box: list | None = None  # around the resting cable (_near_resting_cable)
         self._rest_budget_m = 0.0
         self._pushed = False  # something other than the robot pushes the cable (push_cable)
         self._joints_now = joints
@@ -350,6 +351,7 @@ class CellSim:
             self._follow_resting(start, goal, steps, axis_speed)
         else:
             self._resting = False  # stepped: it must hang still again before it rests
+            self._resting_box = None
             before = start
             for k in range(1, steps + 1):
                 now = start + (goal - start) * (k / steps)
@@ -431,11 +433,32 @@ class CellSim:
         """The distance between the cable and the nearest part of the arm or the gripper (m), as
         their bodies stand; at most CLEARANCE_RANGE_M."""
         nearest = self.CLEARANCE_RANGE_M
-        for body in (self.gripper.body, self.arm.body):
+        bodies = (self.gripper.body, self.arm.body)
+        if self._resting:
+            bodies = self._near_resting_cable(bodies)
+        for body in bodies:
             points = self.client.getClosestPoints(self.cable.body, body, nearest)
             if points:
                 nearest = min(nearest, *(point[8] for point in points))
         return nearest
+
+    def _near_resting_cable(self, bodies: tuple[int, ...]) -> list[int]:
+        """Those of `bodies` that may come within CLEARANCE_RANGE_M of the resting cable: a
+        link's bounding box in the broadphase (which holds the link, and moves with it when it
+        is placed) overlaps the cable's box widened by that range. A body outside is farther
+        than the range from every point of the cable, which getClosestPoints would answer with
+        nothing, at five times the cost of this question. The cable's box is taken once while
+        it rests (it does not move until it is stepped)."""
+        if self._resting_box is None:
+            line = self.cable.polyline()
+            around = self.cable.radius_m + self.CLEARANCE_RANGE_M + 1e-6
+            self._resting_box = [
+                (line.min(axis=0) - around).tolist(),
+                (line.max(axis=0) + around).tolist(),
+            ]
+        near = self.client.getOverlappingObjects(*self._resting_box) or ()
+        found = {item[0] for item in near}
+        return [body for body in bodies if body in found]
 
     def _follow_resting(
         self, start: np.ndarray, goal: np.ndarray, steps: int, axis_speed: np.ndarray
