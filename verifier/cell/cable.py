@@ -130,23 +130,18 @@ class Cable:
         """Set each joint's spring-damper torque from its rotation away from the rest shape."""
         states = self.client.getJointStatesMultiDof(self.body, self.joints)
         k, c = self.stiffness, self.damping
+        sqrt, atan2 = math.sqrt, math.atan2
         torques = []
-        for position, velocity, *_ in states:
-            x, y, z, w = position
-            s = math.sqrt(x * x + y * y + z * z)
+        for (x, y, z, w), (vx, vy, vz), _, _ in states:  # and the reaction, the torque
+            s = sqrt(x * x + y * y + z * z)
             if s < 1e-12:
                 f = 2.0
             else:
                 if w < 0:  # the shorter way round
                     x, y, z, w = -x, -y, -z, -w
-                f = 2.0 * math.atan2(s, w) / s
-            torques.append(
-                [
-                    -k * f * x - c * velocity[0],
-                    -k * f * y - c * velocity[1],
-                    -k * f * z - c * velocity[2],
-                ]
-            )
+                f = 2.0 * atan2(s, w) / s
+            kf = -k * f  # the torque is -k f (x, y, z) - c v: f (x, y, z) is the rotation vector
+            torques.append([kf * x - c * vx, kf * y - c * vy, kf * z - c * vz])
         self.client.setJointMotorControlMultiDofArray(
             self.body, self.joints, pb.TORQUE_CONTROL, forces=torques
         )
