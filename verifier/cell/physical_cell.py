@@ -7,9 +7,10 @@ between its 12 ms ticks, drive two multibodies: the KR 15 (verifier.cell.arm), b
 model, and the gripper (verifier.cell.gripper) on its position-controlled gantry, which puts the TCP
 where `tcp_pose` of the same axes puts it; the gripper's jaws follow the controller's outputs.
 The cable (verifier.cell.cable) hangs from the gallows' fixture, drawn within its tolerance together
-with its plastic bend by the seed; it is settled once and restored for each trial. A cell may be
-built without a cable (nothing to find). B1 and B2 (verifier.cell.barriers) are sampled every physics
-step and drive the controller's inputs at the times they switch.
+with its plastic bend by the seed; it is settled once, before the robot is built, and restored
+for each trial. A cell may be built without a cable (nothing to find). B1 and B2
+(verifier.cell.barriers) are sampled every physics step and drive the controller's inputs at the
+times they switch.
 """
 
 from __future__ import annotations
@@ -147,12 +148,6 @@ class CellSim:
             contactERP=physics.contact_erp,
             frictionERP=physics.friction_erp,
         )
-        self.arm = Arm(cid, self.model, arm)
-        self.arm.place(self.start_axes)
-        self.gripper = Gripper(cid, cell, gripper, self._r0)
-        self._start_joints = self._joints(self.start_axes)
-        self.gripper.place(self._start_joints)
-        self.gripper.command(closing=False)
         heading = math.radians(self.bend_heading_deg) + math.radians(cell.robot.base.frame.a)
         self.cable: Cable | None = None
         if with_cable:
@@ -170,8 +165,17 @@ class CellSim:
             0, beam, basePosition=list(fixture_world + [0, 0, 0.035])
         )
         cid.setCollisionFilterGroupMask(self.gallows, -1, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP)
+        # The cable settles before the robot is built, as it is hung before the robot moves: the
+        # settled shape is bit for bit the same with the robot standing clear, and each of its
+        # ~200 steps costs half as much without the arm's and the gantry's joints to solve.
         if self.cable is not None:
             settle(cid, self.cable, physics.dt_s)
+        self.arm = Arm(cid, self.model, arm)
+        self.arm.place(self.start_axes)
+        self.gripper = Gripper(cid, cell, gripper, self._r0)
+        self._start_joints = self._joints(self.start_axes)
+        self.gripper.place(self._start_joints)
+        self.gripper.command(closing=False)
         self._settled = cid.saveState()
         if self.gui:
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
