@@ -7,10 +7,15 @@ into a temporary tree and runs `krlgen verify --trials N --jobs 2` for each N, t
 with `--jobs 1` for the speed-up; prints the wall time, trials/s and the peak memory of the
 largest process (the parent or one of its workers: Linux's RUSAGE_CHILDREN keeps the largest of
 the waited-for descendants). `bench/sweep.py 100 1000 10000` takes about half an hour.
+
+The runs are timed as an installed krlgen runs: with Python's bytecode cached (one untimed trial
+writes the caches first, and PYTHONDONTWRITEBYTECODE, which some sandboxes set, is dropped for
+the runs): without the caches each process compiles krlgen's sources anew, about 0.2 s.
 """
 
 from __future__ import annotations
 
+import os
 import resource
 import shutil
 import subprocess
@@ -24,12 +29,17 @@ GOAL_100_S = 10.0
 GOAL_WORKER_MB = 150.0
 
 
+# The environment of the runs: bytecode written and read, as on a user's machine.
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def run(krlgen: str, tree: Path, trials: int, jobs: int) -> tuple[float, float, str]:
     """Wall seconds, the largest process's peak memory so far (MB) and the table printed."""
     start = time.perf_counter()
     out = subprocess.run(
         [krlgen, "verify", str(tree), "--trials", str(trials), "--jobs", str(jobs)],
         cwd=ROOT,
+        env=ENV,
         capture_output=True,
         text=True,
         check=False,
@@ -51,7 +61,9 @@ def main() -> None:
             check=True,
             cwd=ROOT,
             stdout=subprocess.DEVNULL,
+            env=ENV,
         )
+        run(krlgen, tree, 1, 1)  # untimed: writes the bytecode caches
         walls = {}
         for n in counts:
             wall, peak, table = run(krlgen, tree, n, 2)
