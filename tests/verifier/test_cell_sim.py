@@ -5,6 +5,8 @@ Everything is seeded."""
 from __future__ import annotations
 
 import math
+import multiprocessing
+import os
 from pathlib import Path
 
 import numpy as np
@@ -185,7 +187,7 @@ def test_a_reused_physics_server_gives_the_trial_of_a_new_one():
     # A closed cell's DIRECT server is emptied and kept for the next cell of the process
     # (BulletClient): what ran on it before must leave nothing behind.
     while BulletClient._idle:
-        pb.disconnect(BulletClient._idle.pop())
+        pb.disconnect(BulletClient._idle.pop()[1])
 
     def seven() -> tuple:
         with CellSim(CELL, seed=7) as s:
@@ -193,7 +195,7 @@ def test_a_reused_physics_server_gives_the_trial_of_a_new_one():
             return s.client.id, list(s.switches), list(s.trace), s.cable.polyline().tobytes()
 
     new_server, *fresh = seven()
-    assert BulletClient._idle == [new_server]
+    assert BulletClient._idle == [(os.getpid(), new_server)]
     with CellSim(with_surface("black_tape"), seed=3) as other:  # another cell, another scan
         assert other.client.id == new_server
         scan(other, 0.8)
@@ -201,6 +203,21 @@ def test_a_reused_physics_server_gives_the_trial_of_a_new_one():
     reused, *again = seven()
     assert reused == new_server
     assert again == fresh
+
+
+def _client_id_in_a_fork() -> int:
+    return BulletClient().id
+
+
+def test_a_forked_process_connects_its_own_server():
+    # A sweep's workers are forked: a server the parent kept is copied into each, and two
+    # processes must not take the same copy for their own.
+    with CellSim(CELL, seed=7):
+        pass
+    ((_, kept),) = BulletClient._idle
+    with multiprocessing.get_context("fork").Pool(1) as pool:
+        assert pool.apply(_client_id_in_a_fork) != kept
+    assert BulletClient._idle == [(os.getpid(), kept)]
 
 
 class StepCount:

@@ -67,14 +67,19 @@ class BulletClient:
     client of the process instead of being shut down: connecting costs about 5 ms, a trial's
     whole physics about 200 ms, and a sweep's worker builds one cell per trial. An emptied
     server holds no body, constraint or saved state; every setting the cell relies on (gravity,
-    the solver's parameters) the cell sets again when it builds."""
+    the solver's parameters) the cell sets again when it builds. A process forked from one that
+    kept a server (a sweep's worker) does not use the copy: it connects its own."""
 
-    _idle: ClassVar[list[int]] = []  # emptied DIRECT servers of this process, at most one
+    # The emptied DIRECT server kept, at most one, with the process that kept it: (pid, id).
+    _idle: ClassVar[list[tuple[int, int]]] = []
 
     def __init__(self, gui: bool = False):
         self.gui = gui
-        if not gui and BulletClient._idle:
-            self.id = BulletClient._idle.pop()
+        kept = BulletClient._idle
+        if kept and kept[0][0] != os.getpid():
+            kept.clear()  # the parent's, copied by fork: not this process's to use
+        if not gui and kept:
+            self.id = kept.pop()[1]
         else:
             self.id = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.id < 0:
@@ -94,7 +99,7 @@ class BulletClient:
         if self.connected:
             if not self.gui and not BulletClient._idle:
                 pb.resetSimulation(physicsClientId=self.id)
-                BulletClient._idle.append(self.id)
+                BulletClient._idle.append((os.getpid(), self.id))
             else:
                 pb.disconnect(self.id)
         self.id = None
