@@ -230,7 +230,7 @@ def test_the_remission_varies_from_trial_to_trial():
     seen = set()
     for seed in (1, 2):
         with CellSim(CELL, seed, with_cable=False, **sim_parameters(CELL)) as sim:
-            seen.add(round(sim.remission, 6))
+            seen.add(round(sim.sight.remission, 6))
     nominal = CELL.simulation.b1.remission_black_tape
     assert len(seen) == 2 and all(0.8 * nominal < r < 1.2 * nominal for r in seen)
 

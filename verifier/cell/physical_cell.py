@@ -8,9 +8,9 @@ model, and the gripper (verifier.cell.gripper) on its position-controlled gantry
 where `tcp_pose` of the same axes puts it; the gripper's jaws follow the controller's outputs.
 The cable (verifier.cell.cable) hangs from the gallows' fixture, drawn within its tolerance together
 with its plastic bend by the seed; it is settled once, before the robot is built, and restored
-for each trial. A cell may be built without a cable (nothing to find). B1 and B2
-(verifier.cell.barriers) are sampled every physics step and drive the controller's inputs at the
-times they switch.
+for each trial. A cell may be built without a cable (nothing to find). B1 and B2 look at the
+cable at the end of every physics step (verifier.cell.sight), and the switchings of what they see
+(verifier.cell.barriers) drive the controller's inputs at the times they switch.
 """
 
 from __future__ import annotations
@@ -27,22 +27,11 @@ from krlgen.model.cell import Cell
 from krlgen.model.frames import Frame, abc_from_matrix
 from krlgen.model.robot import MODELS
 from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
-from verifier.cell.barriers import (
-    BundleCoverage,
-    OneWayOptics,
-    OneWaySwitching,
-    ReflexGain,
-    ReflexOptics,
-    ReflexSwitching,
-    bundle_wires,
-    coverage,
-    reflex_bundle,
-    taught_sensitivity,
-)
+from verifier.cell.barriers import OneWayOptics, OneWaySwitching, ReflexOptics, ReflexSwitching
 from verifier.cell.bullet import BulletClient, pb
 from verifier.cell.cable import CABLE_GROUP, SOLID_GROUP, Cable, CableModel, CableShape, settle
 from verifier.cell.gripper import Gripper, GripperBuild
-from verifier.cell.ideal_cell import IdealCell
+from verifier.cell.sight import BarrierSight
 from verifier.controller.kinematics import flange_pose
 
 __all__ = ["ArmBuild", "CellSim", "GraspState", "GripperBuild", "Physics"]
@@ -180,56 +169,8 @@ class CellSim:
         if self.gui:
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
 
-        geometry = IdealCell(cell)  # B1's lens and line of sight in the TCP frame, as there
-        self._lens = np.array(geometry.lens_tool) * MM
-        self._sight = np.array(geometry.sight_tool)
-        b1 = cell.barriers.b1
-        up = self._r0.T @ np.array([0.0, 0.0, 1.0])
-        self._range = (b1.range_min, b1.range_max)
-        # The rays find the cable anywhere in the spot at B1's far limit; the light is then the
-        # spot's coverage at the distance where they hit.
-        far_spot = reflex.spot_radius_mm(b1.range_max, b1.range_max)
-        self._bundle = reflex_bundle(far_spot, self._sight, up) * MM
-        side = np.cross(self._sight, up)
-        self._side = side / np.linalg.norm(side)  # across the line of sight, horizontal
-        self._diameter_mm = c.diameter
-        self._cable_radius_m = c.diameter / 2 * MM
-        # This cable's surface: the nominal remission, varied from cable to cable.
-        spread = reflex.remission_spread * float(np.random.default_rng([seed, 2]).standard_normal())
-        self.remission = reflex.remission[c.surface] * max(0.2, 1.0 + spread)
-        self.gain = ReflexGain(reflex, *self._range)
-        # A bundle's single wires, each sheath its own colour, turned about the bundle's axis
-        # as this cable happens to hang at the grasp height.
-        self.wires = None
-        self._bundles: dict[int, BundleCoverage] = {}  # a bundle's coverage by its spot (0.1 mm)
-        if c.wires > 1:
-            draws = np.random.default_rng([seed, 3])
-            twist = float(draws.uniform(0.0, 2 * math.pi / c.wires))
-            colours = draws.uniform(-1.0, 1.0, c.wires) * reflex.colour_spread + 1.0
-            self.wires = bundle_wires(
-                c.wires, c.wire_diameter, c.diameter, twist, list(self.remission * colours)
-            )
-        # Set at commissioning on the cell's nominal cable (not this trial's draw of it) at the
-        # scan distance: the technician taught one cable, the trials meet many.
-        self.sensitivity = taught_sensitivity(
-            reflex,
-            self.gain,
-            cell.cable,
-            cell.scan_distance,
-        )
-        n = one_way.rays
-        spread = np.linspace(-0.5, 0.5, n) * one_way.beam_diameter_mm if n > 1 else np.zeros(1)
-        reach = self.gripper.aperture_m / 2 + 0.001
-        z = cell.barriers.b2.offset_xi * MM
-        self._beam_from = np.array([[0.0, reach, z + dz * MM] for dz in spread])
-        self._beam_to = np.array([[0.0, -reach, z + dz * MM] for dz in spread])
-        # Every ray's ends in the TCP frame, B1's 7 first: one product per step places them all.
-        lens = self._lens + self._bundle
-        self._rays_from = np.vstack([lens, self._beam_from])
-        self._rays_to = np.vstack([lens + self._sight * (self._range[1] * MM), self._beam_to])
-        ends = np.vstack([self._rays_from, self._rays_to])  # their box, in the TCP frame
-        self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
-        self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
+        # What B1 and B2 see of the cable from a pose of the TCP (their rays, B1's light).
+        self.sight = BarrierSight(cell, seed, reflex, one_way, self._r0, self.gripper.aperture_m)
         self.reset()
 
     # --- geometry ----------------------------------------------------------------------------
@@ -492,19 +433,11 @@ class CellSim:
         by default where the gripper stands)."""
         if r is None:
             r, p = self.gripper.tcp()
-        seen, covered = None, 0.0
-        if self._rays_may_hit(r, p):
-            body = self.cable.body
-            hits = self.client.rayTestBatch(
-                (self._rays_from @ r.T + p).tolist(),
-                (self._rays_to @ r.T + p).tolist(),
-                collisionFilterMask=CABLE_GROUP,
-            )
-            seen = self._cable_in_spot([hit for hit in hits[:7] if hit[0] == body], r, p)
-            beam = hits[7:]
-            covered = sum(1 for hit in beam if hit[0] == body) / len(beam)
+        cable = None if self.cable is None else self.cable.body
+        seen, covered = self.sight.look(self.client, cable, r, p)
         dt = self.physics.dt_s
         before = self._seen_before if self._seen_before is not None else seen
+        light = self.sight.light
 
         def light_at(u: float) -> float:
             """B1's excess gain at the share `u` of this step: the cable's place in the spot
@@ -513,7 +446,7 @@ class CellSim:
             if seen is None:
                 return 0.0
             offset = before[0] + (seen[0] - before[0]) * u
-            return self._light(offset, before[1] + (seen[1] - before[1]) * u)
+            return light(offset, before[1] + (seen[1] - before[1]) * u)
 
         for switch in self.b1.sample(self.time_s, dt, light_at, dark=seen is None):
             self.switches.append(("B1", switch.time_s, switch.value))
@@ -522,50 +455,6 @@ class CellSim:
         if switch is not None:
             self.switches.append(("B2", switch.time_s, switch.value))
         self.trace.append((self.time_s, light_at(1.0), self.b1.on, covered, self.b2.on))
-
-    def _rays_may_hit(self, r: np.ndarray, p: np.ndarray) -> bool:
-        """Whether a link of the cable lies in a box around every ray, the TCP at `p` turned by
-        `r`: the rays can hit nothing outside it (Bullet's ray test looks only at the bodies
-        whose bounding boxes a ray crosses, the boxes this asks about), and the question costs
-        a fraction of the test of all the rays; no cable: nothing to hit."""
-        if self.cable is None:
-            return False
-        centre = r @ self._rays_centre + p
-        half = np.abs(r) @ self._rays_half
-        near = self.client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
-        body = self.cable.body
-        return near is not None and any(item[0] == body for item in near)
-
-    def _cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
-        """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
-        across the line of sight, the distance of its front), mm; None where no ray hits. The
-        cable's axis lies one radius behind each hit point along its surface normal."""
-        if not hits:
-            return None
-        lens = r @ self._lens + p
-        sight = r @ self._sight
-        side = r @ self._side
-        offsets, depths = [], []
-        for hit in hits:
-            point, normal = np.array(hit[3]), np.array(hit[4])
-            axis = point - self._cable_radius_m * normal
-            offsets.append(float(np.dot(axis - lens, side)))
-            depths.append(float(np.dot(point - lens, sight)))
-        return sum(offsets) / len(offsets) / MM, min(depths) / MM
-
-    def _light(self, offset_mm: float, d_mm: float) -> float:
-        """B1's excess gain for the cable `offset_mm` beside the spot's centre with its front
-        `d_mm` away: the spot's Lambertian coverage (one round surface, or a bundle's wires)
-        through B1's gain (ReflexGain) at the taught sensitivity."""
-        spot = self.reflex.spot_radius_mm(d_mm, self._range[1])
-        if self.wires is None:
-            light = self.remission * coverage(spot, self._diameter_mm)(offset_mm)
-        else:
-            key = max(1, round(spot * 10))  # the spot to 0.1 mm, as `coverage`
-            if key not in self._bundles:
-                self._bundles[key] = BundleCoverage(key / 10, self.wires)
-            light = self._bundles[key](offset_mm)
-        return self.sensitivity * self.gain(1.0, light, d_mm)
 
     def _watch_contacts(self) -> None:
         if self.cable is None:

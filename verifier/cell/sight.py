@@ -1,0 +1,166 @@
+"""What the two light barriers of the physical cell see of the cable from a pose of the TCP.
+
+B1's bundle of rays leaves its lens along its line of sight out to its far limit, B2's beam
+crosses the jaws (verifier.cell.barriers: ReflexOptics, OneWayOptics); all of them are fixed in
+the TCP frame and cast against the cable's multibody in PyBullet at each physics step. From the
+rays that hit, B1's light is the spot's coverage of this cable (its surface drawn by the seed,
+a bundle's wires each in its own colour) through B1's gain at the sensitivity taught at
+commissioning; B2's is the share of its rays the cable blocks. How the barriers switch on what
+they see is verifier.cell.barriers' (ReflexSwitching, OneWaySwitching). Units: m in the world
+and the TCP frame, mm for B1's spot and light.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from krlgen.model.cell import Cell
+from verifier.cell.barriers import (
+    BundleCoverage,
+    OneWayOptics,
+    ReflexGain,
+    ReflexOptics,
+    bundle_wires,
+    coverage,
+    reflex_bundle,
+    taught_sensitivity,
+)
+from verifier.cell.bullet import BulletClient
+from verifier.cell.cable import CABLE_GROUP
+from verifier.cell.ideal_cell import IdealCell
+
+MM = 0.001
+
+
+class BarrierSight:
+    """B1's and B2's rays in the TCP frame and B1's light, for `cell` with its cable's surface
+    drawn by `seed`; `r0` is the TCP's rotation at the start pose (B1's spot is horizontal
+    there), `aperture_m` the open jaws' gap that B2's beam spans."""
+
+    def __init__(
+        self,
+        cell: Cell,
+        seed: int,
+        reflex: ReflexOptics,
+        one_way: OneWayOptics,
+        r0: np.ndarray,
+        aperture_m: float,
+    ):
+        self.reflex = reflex
+        c = cell.cable
+        geometry = IdealCell(cell)  # B1's lens and line of sight in the TCP frame, as there
+        self._lens = np.array(geometry.lens_tool) * MM
+        self._sight = np.array(geometry.sight_tool)
+        b1 = cell.barriers.b1
+        up = r0.T @ np.array([0.0, 0.0, 1.0])
+        self.range_mm = (b1.range_min, b1.range_max)
+        # The rays find the cable anywhere in the spot at B1's far limit; the light is then the
+        # spot's coverage at the distance where they hit.
+        far_spot = reflex.spot_radius_mm(b1.range_max, b1.range_max)
+        self._bundle = reflex_bundle(far_spot, self._sight, up) * MM
+        side = np.cross(self._sight, up)
+        self._side = side / np.linalg.norm(side)  # across the line of sight, horizontal
+        self._diameter_mm = c.diameter
+        self._cable_radius_m = c.diameter / 2 * MM
+        # This cable's surface: the nominal remission, varied from cable to cable.
+        spread = reflex.remission_spread * float(np.random.default_rng([seed, 2]).standard_normal())
+        self.remission = reflex.remission[c.surface] * max(0.2, 1.0 + spread)
+        self.gain = ReflexGain(reflex, *self.range_mm)
+        # A bundle's single wires, each sheath its own colour, turned about the bundle's axis
+        # as this cable happens to hang at the grasp height.
+        self.wires = None
+        self._bundles: dict[int, BundleCoverage] = {}  # a bundle's coverage by its spot (0.1 mm)
+        if c.wires > 1:
+            draws = np.random.default_rng([seed, 3])
+            twist = float(draws.uniform(0.0, 2 * math.pi / c.wires))
+            colours = draws.uniform(-1.0, 1.0, c.wires) * reflex.colour_spread + 1.0
+            self.wires = bundle_wires(
+                c.wires, c.wire_diameter, c.diameter, twist, list(self.remission * colours)
+            )
+        # Set at commissioning on the cell's nominal cable (not this trial's draw of it) at the
+        # scan distance: the technician taught one cable, the trials meet many.
+        self.sensitivity = taught_sensitivity(
+            reflex,
+            self.gain,
+            cell.cable,
+            cell.scan_distance,
+        )
+        n = one_way.rays
+        spread = np.linspace(-0.5, 0.5, n) * one_way.beam_diameter_mm if n > 1 else np.zeros(1)
+        reach = aperture_m / 2 + 0.001
+        z = cell.barriers.b2.offset_xi * MM
+        beam_from = np.array([[0.0, reach, z + dz * MM] for dz in spread])
+        beam_to = np.array([[0.0, -reach, z + dz * MM] for dz in spread])
+        # Every ray's ends in the TCP frame, B1's 7 first: one product per step places them all.
+        lens = self._lens + self._bundle
+        self._b1_rays = len(lens)
+        self._rays_from = np.vstack([lens, beam_from])
+        self._rays_to = np.vstack([lens + self._sight * (self.range_mm[1] * MM), beam_to])
+        ends = np.vstack([self._rays_from, self._rays_to])  # their box, in the TCP frame
+        self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
+        self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
+
+    def look(
+        self, client: BulletClient, cable: int | None, r: np.ndarray, p: np.ndarray
+    ) -> tuple[tuple[float, float] | None, float]:
+        """What the barriers see of the multibody `cable` (None: no cable) with the TCP at `p`
+        turned by `r` (m, world): where the cable crosses B1's spot (`cable_in_spot`; None where
+        no ray of B1 hits it) and the share of B2's rays it blocks."""
+        if not self.may_hit(client, cable, r, p):
+            return None, 0.0
+        hits = client.rayTestBatch(
+            (self._rays_from @ r.T + p).tolist(),
+            (self._rays_to @ r.T + p).tolist(),
+            collisionFilterMask=CABLE_GROUP,
+        )
+        n = self._b1_rays
+        seen = self.cable_in_spot([hit for hit in hits[:n] if hit[0] == cable], r, p)
+        beam = hits[n:]
+        return seen, sum(1 for hit in beam if hit[0] == cable) / len(beam)
+
+    def may_hit(
+        self, client: BulletClient, cable: int | None, r: np.ndarray, p: np.ndarray
+    ) -> bool:
+        """Whether a link of the cable lies in a box around every ray, the TCP at `p` turned by
+        `r`: the rays can hit nothing outside it (Bullet's ray test looks only at the bodies
+        whose bounding boxes a ray crosses, the boxes this asks about), and the question costs
+        a fraction of the test of all the rays; no cable: nothing to hit."""
+        if cable is None:
+            return False
+        centre = r @ self._rays_centre + p
+        half = np.abs(r) @ self._rays_half
+        near = client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
+        return near is not None and any(item[0] == cable for item in near)
+
+    def cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
+        """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
+        across the line of sight, the distance of its front), mm; None where no ray hits. The
+        cable's axis lies one radius behind each hit point along its surface normal."""
+        if not hits:
+            return None
+        lens = r @ self._lens + p
+        sight = r @ self._sight
+        side = r @ self._side
+        offsets, depths = [], []
+        for hit in hits:
+            point, normal = np.array(hit[3]), np.array(hit[4])
+            axis = point - self._cable_radius_m * normal
+            offsets.append(float(np.dot(axis - lens, side)))
+            depths.append(float(np.dot(point - lens, sight)))
+        return sum(offsets) / len(offsets) / MM, min(depths) / MM
+
+    def light(self, offset_mm: float, d_mm: float) -> float:
+        """B1's excess gain for the cable `offset_mm` beside the spot's centre with its front
+        `d_mm` away: the spot's Lambertian coverage (one round surface, or a bundle's wires)
+        through B1's gain (ReflexGain) at the taught sensitivity."""
+        spot = self.reflex.spot_radius_mm(d_mm, self.range_mm[1])
+        if self.wires is None:
+            light = self.remission * coverage(spot, self._diameter_mm)(offset_mm)
+        else:
+            key = max(1, round(spot * 10))  # the spot to 0.1 mm, as `coverage`
+            if key not in self._bundles:
+                self._bundles[key] = BundleCoverage(key / 10, self.wires)
+            light = self._bundles[key](offset_mm)
+        return self.sensitivity * self.gain(1.0, light, d_mm)
