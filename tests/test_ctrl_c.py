@@ -22,6 +22,15 @@ from support.cli import KRLGEN, built_sample
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 
 
+# Ctrl-C reaches krlgen as in a terminal even where the tests run with SIGINT ignored (a CI job
+# started in the background inherits SIG_IGN, which exec keeps, and Python then installs no
+# handler): the command is exec'd from a process that gave SIGINT its default disposition back.
+AS_IN_A_TERMINAL = (
+    "import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+    "os.execv(sys.argv[1], sys.argv[1:])"
+)
+
+
 def cpu_s(pid: int) -> float:
     """The CPU seconds process `pid` has used (user and system), 0 once it has ended."""
     try:
@@ -49,7 +58,7 @@ def tree(tmp_path_factory):
 )
 def test_ctrl_c_ends_a_command_with_one_line_and_exit_130(tree, args):
     process = subprocess.Popen(
-        [str(KRLGEN), *(a.format(tree=tree) for a in args)],
+        [sys.executable, "-c", AS_IN_A_TERMINAL, str(KRLGEN), *(a.format(tree=tree) for a in args)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,

@@ -160,7 +160,8 @@ def test_a_build_killed_half_way_leaves_a_whole_tree_or_one_the_next_build_finis
     proc = build_killed_at(point, signame, tree)
 
     if signame == "SIGINT":
-        assert proc.returncode == 1 and "Aborted!" in proc.stderr, proc.stderr
+        assert proc.returncode == 130, proc.stderr  # 128 + SIGINT, as a shell reports it
+        assert proc.stderr.strip() == "krlgen build: interrupted"
     else:
         assert proc.returncode == -getattr(signal, signame), proc.stderr
     assert "Traceback" not in proc.stderr
