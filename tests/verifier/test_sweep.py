@@ -14,6 +14,7 @@ from verifier.experiments.sweep import (
     cell_with,
     conditions_of,
     parse_vary,
+    programs_for,
     sweep,
     trial_seed,
     wilson,
@@ -268,3 +269,26 @@ def test_finished_trials_are_not_run_again_and_take_their_place_in_order(monkeyp
     assert [(r.condition, r.trial) for r in arrived] == ran  # the new ones only
     assert [r.outcome for r in conditions[0].results] == ["f", "S", "S"]
     assert [(r.trial, r.outcome) for r in conditions[1].results] == [(0, "S"), (1, "S"), (2, "U")]
+
+
+def test_only_conditions_that_vary_a_key_are_rendered_to_find_a_changed_program(
+    tmp_path, monkeypatch
+):
+    # A sweep without --vary runs the tree as it is; loading the templates to find that out
+    # cost each such sweep ~0.1 s before it started.
+    from krlgen.generate import render
+
+    rendered = []
+    real = render.render_skill
+
+    def counted(cell, name):
+        rendered.append(cell)
+        return real(cell, name)
+
+    monkeypatch.setattr(render, "render_skill", counted)
+    assert programs_for(conditions_of(CELL, []), CELL, tmp_path) == []
+    assert rendered == []
+    varied = conditions_of(CELL, parse_vary(["skill.delta_s_max=13,15"]))
+    notes = programs_for(varied, CELL, tmp_path)
+    assert len(rendered) == 3  # the tree's cell once, and each condition
+    assert [c.folder is not None for c in varied] == [True, False] and len(notes) == 1

@@ -203,12 +203,17 @@ def conditions_of(cell: Cell, vary: list[tuple[str, list]]) -> list[Condition]:
 def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list[str]:
     """Give each condition whose varied keys change the generated program (DS_MAX, the latency
     compensation, I/O numbers ...) its own rebuilt program in `workdir`; the others run the
-    built tree as it is. Returns a note per rebuilt condition."""
+    built tree as it is. Returns a note per rebuilt condition. A condition that varies nothing
+    is the tree's cell: it is not rendered to find that out (templates cost ~0.1 s to load)."""
     from krlgen.generate.render import render_skill
 
-    built = render_skill(base, "cell.yaml")
+    built = None
     notes = []
     for n, condition in enumerate(conditions):
+        if not condition.vary:
+            continue
+        if built is None:
+            built = render_skill(base, "cell.yaml")
         files = render_skill(condition.cell, "cell.yaml")
         if files == built:
             continue
