@@ -166,8 +166,8 @@ class Gripper:
         self.client.resetJointStatesMultiDof(
             self.body,
             self._gantry,
-            targetValues=[[float(q)] for q in joints],
-            targetVelocities=[[float(v)] for v in velocities],
+            targetValues=np.asarray(joints, dtype=float).reshape(-1, 1).tolist(),
+            targetVelocities=np.asarray(velocities, dtype=float).reshape(-1, 1).tolist(),
         )
         self.drive(joints, velocities)
 
@@ -185,8 +185,8 @@ class Gripper:
             self.body,
             self._gantry,
             pb.POSITION_CONTROL,
-            targetPositions=[float(q) for q in joints],
-            targetVelocities=[float(v) for v in velocities],
+            targetPositions=np.asarray(joints, dtype=float).tolist(),
+            targetVelocities=np.asarray(velocities, dtype=float).tolist(),
             **self._gantry_drive,
         )
 

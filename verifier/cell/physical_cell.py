@@ -298,8 +298,9 @@ class CellSim:
             self._resting = False  # stepped: it must hang still again before it rests
             self._resting_box = None
             before = start
+            move = goal - start
             for k in range(1, steps + 1):
-                now = start + (goal - start) * (k / steps)
+                now = start + move * (k / steps)
                 joints = self._joints(now)
                 velocity = (joints - self._joints_now) / dt
                 # A position-controlled joint reaches its target at once and then moves on at
