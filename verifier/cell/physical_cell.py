@@ -170,7 +170,16 @@ class CellSim:
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
 
         # What B1 and B2 see of the cable from a pose of the TCP (their rays, B1's light).
-        self.sight = BarrierSight(cell, seed, reflex, one_way, self._r0, self.gripper.aperture_m)
+        self.sight = BarrierSight(
+            cell,
+            seed,
+            reflex,
+            one_way,
+            self._r0,
+            self.gripper.aperture_m,
+            cid,
+            None if self.cable is None else self.cable.body,
+        )
         self.reset()
 
     # --- geometry ----------------------------------------------------------------------------
@@ -393,7 +402,7 @@ class CellSim:
         link's bounding box in the broadphase (which holds the link, and moves with it when it
         is placed) overlaps the cable's box widened by that range. A body outside is farther
         than the range from every point of the cable, which getClosestPoints would answer with
-        nothing, at five times the cost of this question. The cable's box is taken once while
+        nothing, at about seven times the cost of this question. The cable's box is taken once while
         it rests (it does not move until it is stepped)."""
         if self._resting_box is None:
             line = self.cable.polyline()
@@ -415,8 +424,9 @@ class CellSim:
         to take over from there."""
         dt = self.physics.dt_s
         t0 = self.time_s
+        move = goal - start
         for k in range(1, steps + 1):
-            at = start + (goal - start) * (k / steps)
+            at = start + move * (k / steps)
             pose = self.tcp_world(at)
             self.time_s = t0 + k * dt
             self._sense(pose[:3, :3], pose[:3, 3] * MM)
@@ -434,8 +444,7 @@ class CellSim:
         by default where the gripper stands)."""
         if r is None:
             r, p = self.gripper.tcp()
-        cable = None if self.cable is None else self.cable.body
-        seen, covered = self.sight.look(self.client, cable, r, p)
+        seen, covered = self.sight.look(r, p)
         dt = self.physics.dt_s
         before = self._seen_before if self._seen_before is not None else seen
         light = self.sight.light

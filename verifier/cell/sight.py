@@ -37,7 +37,8 @@ MM = 0.001
 class BarrierSight:
     """B1's and B2's rays in the TCP frame and B1's light, for `cell` with its cable's surface
     drawn by `seed`; `r0` is the TCP's rotation at the start pose (B1's spot is horizontal
-    there), `aperture_m` the open jaws' gap that B2's beam spans."""
+    there), `aperture_m` the open jaws' gap that B2's beam spans. The rays are cast in `client`
+    against the multibody `cable` (None: a cell without a cable, nothing to see)."""
 
     def __init__(
         self,
@@ -47,7 +48,11 @@ class BarrierSight:
         one_way: OneWayOptics,
         r0: np.ndarray,
         aperture_m: float,
+        client: BulletClient,
+        cable: int | None,
     ):
+        self.client = client
+        self.cable = cable
         self.reflex = reflex
         c = cell.cable
         geometry = IdealCell(cell)  # B1's lens and line of sight in the TCP frame, as there
@@ -102,15 +107,14 @@ class BarrierSight:
         self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
         self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
 
-    def look(
-        self, client: BulletClient, cable: int | None, r: np.ndarray, p: np.ndarray
-    ) -> tuple[tuple[float, float] | None, float]:
-        """What the barriers see of the multibody `cable` (None: no cable) with the TCP at `p`
-        turned by `r` (m, world): where the cable crosses B1's spot (`cable_in_spot`; None where
-        no ray of B1 hits it) and the share of B2's rays it blocks."""
-        if not self.may_hit(client, cable, r, p):
+    def look(self, r: np.ndarray, p: np.ndarray) -> tuple[tuple[float, float] | None, float]:
+        """What the barriers see of the cable with the TCP at `p` turned by `r` (m, world): where
+        the cable crosses B1's spot (`cable_in_spot`; None where no ray of B1 hits it) and the
+        share of B2's rays it blocks."""
+        if not self.may_hit(r, p):
             return None, 0.0
-        hits = client.rayTestBatch(
+        cable = self.cable
+        hits = self.client.rayTestBatch(
             (self._rays_from @ r.T + p).tolist(),
             (self._rays_to @ r.T + p).tolist(),
             collisionFilterMask=CABLE_GROUP,
@@ -120,18 +124,17 @@ class BarrierSight:
         beam = hits[n:]
         return seen, sum(1 for hit in beam if hit[0] == cable) / len(beam)
 
-    def may_hit(
-        self, client: BulletClient, cable: int | None, r: np.ndarray, p: np.ndarray
-    ) -> bool:
+    def may_hit(self, r: np.ndarray, p: np.ndarray) -> bool:
         """Whether a link of the cable lies in a box around every ray, the TCP at `p` turned by
         `r`: the rays can hit nothing outside it (Bullet's ray test looks only at the bodies
         whose bounding boxes a ray crosses, the boxes this asks about), and the question costs
         a fraction of the test of all the rays; no cable: nothing to hit."""
+        cable = self.cable
         if cable is None:
             return False
         centre = r @ self._rays_centre + p
         half = np.abs(r) @ self._rays_half
-        near = client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
+        near = self.client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
         return near is not None and any(item[0] == cable for item in near)
 
     def cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:

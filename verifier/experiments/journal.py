@@ -5,8 +5,8 @@ interrupted study had not finished.
 Line 1 is the header: what defines the study (krlgen's version, the seed, the conditions, the
 trials, the faults, --model-uncertainty, --coverage, the operator's mode, override and stops,
 and digests of the cell, of every condition's program and of the model's code: a study journaled
-before a change of the physics or the controller model is not resumed with the changed one). Each further line is one trial's
-TrialResult, in the order the trials finished; its condition and trial number say which trial it
+before a change of the physics or the controller model is not resumed with the changed one).
+Each further line is one trial's TrialResult, in the order the trials finished; its condition and trial number say which trial it
 is, and its seed is checked against the one the study draws for it. The command's own process
 writes the lines as the results arrive, from local processes or a cluster alike, each with one
 write to an unbuffered file: Ctrl-C, SIGTERM and even SIGKILL keep every trial finished before.
