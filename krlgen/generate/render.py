@@ -10,14 +10,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-
-import jinja2
+from typing import TYPE_CHECKING
 
 from krlgen.model.cell import CONFIRM_RUN_MM, Cell
 from krlgen.model.controllers import PROFILES
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.literals import krl, krl_text
 from krlgen.model.robot import MODELS
+
+if TYPE_CHECKING:
+    import jinja2
 
 
 @dataclass(frozen=True)
@@ -105,7 +107,11 @@ def builtin_templates() -> Path:
 
 
 def environment(site_templates: Path | None = None) -> jinja2.Environment:
-    """The Jinja environment; templates in `site_templates` override the shipped ones by name."""
+    """The Jinja environment; templates in `site_templates` override the shipped ones by name.
+    Jinja is imported here, where a rendering begins: `krlgen verify` of a built tree renders
+    nothing and need not load it (about 25 ms of every run)."""
+    import jinja2
+
     loaders: list[jinja2.BaseLoader] = [jinja2.FileSystemLoader(str(builtin_templates()))]
     if site_templates is not None:
         loaders.insert(0, jinja2.FileSystemLoader(str(site_templates)))
@@ -219,6 +225,8 @@ def render_skill(
     cell: Cell, cell_file: str, site_templates: Path | None = None
 ) -> dict[str, bytes]:
     """The files of the skill, as {path relative to the output folder: bytes}."""
+    import jinja2
+
     env = environment(site_templates)
     context = skill_context(cell, cell_file)
     files = {}
@@ -303,6 +311,8 @@ def render_skill(
 
 
 def _template_file(env: jinja2.Environment, name: str) -> str:
+    import jinja2
+
     try:
         source = env.loader.get_source(env, name)  # type: ignore[union-attr]
         return source[1] or name

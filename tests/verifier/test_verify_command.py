@@ -121,3 +121,31 @@ def test_a_cell_file_changed_since_the_build_is_named(tmp_path, run_cli):
     cell.write_text(cell.read_text() + "# edited after the build\n")
     result = run_cli("verify", tree)
     assert f"note: {cell} was changed since {tree} was built from it" in result.stderr
+
+
+def test_verify_of_a_built_tree_does_not_load_the_templates_engine(built):
+    # `verify` renders nothing when it runs the tree as it is: Jinja (about 25 ms of every
+    # process, 0.25 % of a 100-trial sweep's 10 s) is imported only where a rendering begins.
+    import subprocess
+    import sys
+
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-X",
+            "importtime",
+            "-m",
+            "krlgen.cli",
+            "verify",
+            str(built),
+            "--seed",
+            "1",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    imported = [line.split("|")[-1].strip() for line in run.stderr.splitlines() if "|" in line]
+    assert "krlgen.generate.render" in imported
+    assert "jinja2" not in imported
