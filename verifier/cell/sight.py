@@ -98,44 +98,37 @@ class BarrierSight:
         z = cell.barriers.b2.offset_xi * MM
         beam_from = np.array([[0.0, reach, z + dz * MM] for dz in spread])
         beam_to = np.array([[0.0, -reach, z + dz * MM] for dz in spread])
-        # Every ray's ends in the TCP frame, B1's 7 first: one product per step places them all.
+        # Every ray's ends in the TCP frame, B1's 7 first, all starts and then all ends: one
+        # product per step places them all.
         lens = self._lens + self._bundle
         self._b1_rays = len(lens)
-        self._rays_from = np.vstack([lens, beam_from])
-        self._rays_to = np.vstack([lens + self._sight * (self.range_mm[1] * MM), beam_to])
-        ends = np.vstack([self._rays_from, self._rays_to])  # their box, in the TCP frame
-        self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
-        self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
+        self._rays = len(lens) + len(beam_from)
+        self._ray_ends = np.vstack(
+            [lens, beam_from, lens + self._sight * (self.range_mm[1] * MM), beam_to]
+        )
 
     def look(self, r: np.ndarray, p: np.ndarray) -> tuple[tuple[float, float] | None, float]:
         """What the barriers see of the cable with the TCP at `p` turned by `r` (m, world): where
         the cable crosses B1's spot (`cable_in_spot`; None where no ray of B1 hits it) and the
-        share of B2's rays it blocks."""
-        if not self.may_hit(r, p):
-            return None, 0.0
+        share of B2's rays it blocks. The rays are cast only where a link of the cable lies in
+        the box around them: Bullet's ray test looks only at the bodies whose bounding boxes a
+        ray crosses, the boxes this asks about first, at a fraction of the test's cost."""
         cable = self.cable
-        hits = self.client.rayTestBatch(
-            (self._rays_from @ r.T + p).tolist(),
-            (self._rays_to @ r.T + p).tolist(),
-            collisionFilterMask=CABLE_GROUP,
+        if cable is None:
+            return None, 0.0
+        ends = self._ray_ends @ r.T + p
+        near = self.client.getOverlappingObjects(
+            ends.min(axis=0).tolist(), ends.max(axis=0).tolist()
         )
+        if near is None or not any(item[0] == cable for item in near):
+            return None, 0.0
+        m = self._rays
+        points = ends.tolist()
+        hits = self.client.rayTestBatch(points[:m], points[m:], collisionFilterMask=CABLE_GROUP)
         n = self._b1_rays
         seen = self.cable_in_spot([hit for hit in hits[:n] if hit[0] == cable], r, p)
         beam = hits[n:]
         return seen, sum(1 for hit in beam if hit[0] == cable) / len(beam)
-
-    def may_hit(self, r: np.ndarray, p: np.ndarray) -> bool:
-        """Whether a link of the cable lies in a box around every ray, the TCP at `p` turned by
-        `r`: the rays can hit nothing outside it (Bullet's ray test looks only at the bodies
-        whose bounding boxes a ray crosses, the boxes this asks about), and the question costs
-        a fraction of the test of all the rays; no cable: nothing to hit."""
-        cable = self.cable
-        if cable is None:
-            return False
-        centre = r @ self._rays_centre + p
-        half = np.abs(r) @ self._rays_half
-        near = self.client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
-        return near is not None and any(item[0] == cable for item in near)
 
     def cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
         """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
