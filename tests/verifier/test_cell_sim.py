@@ -294,8 +294,13 @@ def test_the_clearance_of_a_resting_cable_skips_only_bodies_beyond_its_range(sim
         sim.follow(TICK, axes)
         assert sim._resting
         skipped.append(len(sim._near_resting_cable((sim.gripper.body, sim.arm.body))))
-        assert sim._clearance() == asked_every_body()
+        assert sim._clearance(sim.CLEARANCE_RANGE_M) == asked_every_body()
     assert skipped[0] == 0 and skipped[-1] > 0  # far, nothing asked; near, the gripper
+    # A shorter look (the robot near: is anything within this tick's need?) finds the same.
+    full = sim._clearance(sim.CLEARANCE_RANGE_M)
+    assert full < sim.CLEARANCE_RANGE_M
+    for within in (full / 2, full + 0.002, full + 0.01):
+        assert sim._clearance(within) == min(within, full)
 
 
 def test_a_different_seed_draws_a_different_cable(sim):

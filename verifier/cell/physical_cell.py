@@ -212,6 +212,7 @@ class CellSim:
         self._resting = False  # the physics not stepped while the cable rests (_cable_rests)
         self._resting_box: list | None = None  # around the resting cable (_near_resting_cable)
         self._rest_budget_m = 0.0
+        self._robot_near = False  # the last clearance found the robot within CLEARANCE_RANGE_M
         self._pushed = False  # something other than the robot pushes the cable (push_cable)
         self._joints_now = joints
         rng = np.random.default_rng([self.seed, 1])
@@ -363,12 +364,23 @@ class CellSim:
         if self._resting and travel <= self._rest_budget_m:
             self._rest_budget_m -= travel
             return True
-        clearance = self._clearance()
+        # A cable still swinging is stepped wherever the robot is: asked first, since the
+        # clearance costs about seven times as much.
+        if not self._resting and cable.kinetic_energy() >= cable.rest_energy:
+            return False
+        # With the robot near, the question this tick needs answered first: does anything come
+        # within the clearance plus the tick's travel? A shorter look costs about half as much,
+        # and near the cable the answer is mostly yes.
+        needed = self.REST_CLEARANCE_M + travel
+        if self._robot_near and needed < self.CLEARANCE_RANGE_M:
+            nearest = self._clearance(needed)
+            if nearest < needed and nearest - self.REST_CLEARANCE_M < travel:
+                return False
+        clearance = self._clearance(self.CLEARANCE_RANGE_M)
+        self._robot_near = clearance < self.CLEARANCE_RANGE_M
         if clearance - self.REST_CLEARANCE_M < travel:
             return False
         if not self._resting:
-            if cable.kinetic_energy() >= cable.rest_energy:
-                return False
             cable.stop()  # it hangs still from here
             self._resting = True
         self._rest_budget_m = clearance - self.REST_CLEARANCE_M - travel
@@ -384,10 +396,10 @@ class CellSim:
     # than it saves).
     CLEARANCE_RANGE_M = 0.06
 
-    def _clearance(self) -> float:
+    def _clearance(self, within: float) -> float:
         """The distance between the cable and the nearest part of the arm or the gripper (m), as
-        their bodies stand; at most CLEARANCE_RANGE_M."""
-        nearest = self.CLEARANCE_RANGE_M
+        their bodies stand; at most `within` (at most CLEARANCE_RANGE_M)."""
+        nearest = within
         bodies = (self.gripper.body, self.arm.body)
         if self._resting:
             bodies = self._near_resting_cable(bodies)
