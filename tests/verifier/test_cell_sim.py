@@ -18,6 +18,7 @@ from krlgen.model.frames import Frame
 from support import SAMPLES
 from verifier.cell.arm import Arm
 from verifier.cell.bullet import BulletClient, pb
+from verifier.cell.cable import STILL_STEPS, hanging_bend, settle
 from verifier.cell.physical_cell import CellSim, Physics
 from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
 from verifier.controller.krc import Controller
@@ -107,6 +108,66 @@ def test_a_larger_drawn_bend_moves_the_free_end_further_out():
             ends.append(np.linalg.norm(points[-1, :2] - points[0, :2]))
     assert ends[0] < 0.005
     assert ends[1] > 0.03
+
+
+def bent_cell(bend: float, stiffness: float | None = None):
+    """The sample cell with a cable of this rest bend (deg, no spread) and bending stiffness."""
+    update = {"rest_bend": bend, "bend_uncertainty": 0}
+    if stiffness is not None:
+        update["bending_stiffness"] = stiffness
+    return CELL.model_copy(update={"cable": CELL.cable.model_copy(update=update)})
+
+
+@pytest.mark.parametrize(
+    ("bend", "stiffness", "seed"),
+    [(None, None, 1), (None, None, 2), (None, None, 3), (150.0, None, 1), (60.0, 0.005, 1)],
+)
+def test_the_cable_is_put_where_it_hangs_still_and_stays_there(bend, stiffness, seed):
+    # The settled cable is the static equilibrium of its springs and gravity (Cable.hang_still):
+    # settling ends after STILL_STEPS steps, and 0.8 s more of physics leaves every point of
+    # it where it was, within a micrometre (a wrong equilibrium falls or swings away at once).
+    cell = CELL if bend is None else bent_cell(bend, stiffness)
+    with CellSim(cell, seed=seed) as s:
+        cable = s.cable
+        assert settle(s.client, cable, s.physics.dt_s) == STILL_STEPS
+        before = cable.polyline()
+        for _ in range(200):
+            cable.apply_bending()
+            s.client.stepSimulation()
+        assert np.linalg.norm(cable.polyline() - before, axis=1).max() < 1e-6
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_the_cable_let_go_from_its_rest_shape_comes_to_where_the_static_solve_puts_it(seed):
+    # The reference: the cable let go from its rest shape and settled by the physics alone
+    # (kinetic damping, some 200 steps) ends within half a millimetre of the solved shape, the
+    # kinetic damping's residual (0.07 to 0.4 mm measured over eight seeds).
+    with CellSim(CELL, seed=seed) as s:
+        cable = s.cable
+        assert cable.hang_still()
+        solved = cable.polyline()
+        cable.client.resetJointStatesMultiDof(
+            cable.body,
+            cable.joints,
+            targetValues=[[0.0, 0.0, 0.0, 1.0]] * cable.n,
+            targetVelocities=[[0.0, 0.0, 0.0]] * cable.n,
+        )
+        assert np.linalg.norm(cable.polyline() - solved, axis=1).max() > 0.01  # let go from rest
+        steps = settle(s.client, cable, s.physics.dt_s, from_rest=True)
+        assert steps > 100
+        assert np.linalg.norm(cable.polyline() - solved, axis=1).max() < 0.0005
+
+
+def test_the_hanging_solve_keeps_a_stiff_chain_bent_and_hangs_a_limp_one_straight_down():
+    rest = np.full(20, math.radians(40) / 19)
+    rest[0] = 0.0
+    weight = 0.25 * 0.035 * 9.81
+    stiff, solved = hanging_bend(rest, 1e6, 0.035, weight)
+    assert solved
+    assert np.abs(stiff).max() < 1e-5  # its rest shape
+    limp, solved = hanging_bend(rest, 1e-4, 0.035, weight)
+    assert solved
+    assert abs(math.degrees(np.cumsum(limp + rest)[-1])) < 1.0  # the free end's link: vertical
 
 
 def test_b1_switches_on_and_off_as_the_gripper_sweeps_past_the_cable(sim):

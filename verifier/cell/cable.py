@@ -25,6 +25,8 @@ CABLE_GROUP = 0b10
 SOLID_GROUP = 0b01
 ARM_GROUP = 0b100
 
+GRAVITY_M_S2 = 9.81  # the cell's gravity, straight down (-z)
+
 
 @dataclass(frozen=True)
 class CableModel:
@@ -78,7 +80,8 @@ class Cable:
         )
         heading = shape.bend_heading_rad
         axis = (math.sin(heading), -math.cos(heading), 0.0)  # turns "down" towards the heading
-        per_joint = shape.bend_rad / max(1, n - 1)
+        self._bend_axis = axis
+        self._per_joint_rad = per_joint = shape.bend_rad / max(1, n - 1)
         bent = pb.getQuaternionFromAxisAngle(axis, per_joint)
         # The top joint stands vertical (the plug is clamped); the bend is spread over the rest.
         self.body = client.createMultiBody(
@@ -165,6 +168,25 @@ class Cable:
             targetVelocities=[[0.0, 0.0, 0.0]] * self.n,
         )
 
+    def hang_still(self) -> bool:
+        """Put the cable where it hangs at rest: the joints at the static equilibrium of the
+        springs and gravity (`hanging_bend`), every velocity zero. The rest shape is bent in one
+        vertical plane (about a horizontal axis, the top joint vertical) and gravity lies in that
+        plane, so the equilibrium lies in it too: one angle per joint, about the bend's axis.
+        Whether the solve converged; where it did not, the cable is left as the solve's last
+        estimate, which is lower in energy than the rest shape, for settling to finish."""
+        k = self.stiffness
+        rest = np.full(self.n, self._per_joint_rad)
+        rest[0] = 0.0  # the top joint: the plug stands vertical
+        turns, solved = hanging_bend(rest, k, self.segment_m, self.segment_mass * GRAVITY_M_S2)
+        self.client.resetJointStatesMultiDof(
+            self.body,
+            self.joints,
+            targetValues=[pb.getQuaternionFromAxisAngle(self._bend_axis, t) for t in turns],
+            targetVelocities=[[0.0, 0.0, 0.0]] * self.n,
+        )
+        return solved
+
     def polyline(self) -> np.ndarray:
         """The cable's centre line (m, world): the fixture, every joint and the free end."""
         states = self.client.getLinkStates(self.body, self.joints, computeForwardKinematics=1)
@@ -184,22 +206,93 @@ class Cable:
         return None
 
 
-def settle(client: BulletClient, cable: Cable, dt_s: float, before_step=None) -> None:
-    """Let the cable come to rest: step up to `settle_s` with kinetic damping (velocities zeroed at
-    each peak of the kinetic energy), which converges without the drift out of its plane that
-    heavy damping causes, and stop early once the links move slower than 1 mm/s on average.
+def hanging_bend(
+    rest: np.ndarray, k: float, segment_m: float, segment_weight_n: float, iterations: int = 30
+) -> tuple[np.ndarray, bool]:
+    """The joints' turns away from their rest (rad) of a chain of equal links hanging in a
+    vertical plane, each joint
+    a torsion spring of stiffness `k` (N m/rad) with its rest turn `rest[i]`, joint 0 at the
+    fixture, every link of weight `segment_weight_n` with its centre of mass mid-link: the
+    minimum of the springs' and gravity's energy nearest the rest shape (Newton's method from
+    it, each step halved until the energy falls), and whether it converged.
+
+    With phi_i the angle of link i from the vertical (the sum of the turns down to it), the
+    energy is k/2 sum (turn_i - rest_i)^2 - sum w_i cos(phi_i), where w_i is the weight below
+    joint i times the lever of one link (the links below it and half of its own): its gradient
+    in phi is tridiagonal, its Hessian too, and Newton converges in about five steps for the
+    bends of real cables. This is the equilibrium PyBullet's chain holds (the springs' torques,
+    Cable.apply_bending, are -k times the rotation vector, the gradient of the same energy): a
+    test steps it 0.8 s from there and it moves less than a micrometre."""
+    n = len(rest)
+    w = segment_weight_n * segment_m * (n - np.arange(n) - 0.5)
+    diagonal = np.full(n, 2.0 * k)
+    diagonal[-1] = k  # the free end's link has no joint below it
+    coupling = -k * (np.eye(n, k=1) + np.eye(n, k=-1))
+
+    def energy(phi: np.ndarray) -> tuple[float, np.ndarray]:
+        bend = np.diff(phi, prepend=0.0) - rest
+        return 0.5 * k * float(bend @ bend) - float(w @ np.cos(phi)), bend
+
+    phi = np.cumsum(rest)
+    value, bend = energy(phi)
+    for _ in range(iterations):
+        gradient = k * (bend - np.append(bend[1:], 0.0)) + w * np.sin(phi)
+        hessian = np.diag(diagonal + w * np.cos(phi)) + coupling
+        # Where links stand above the horizontal the Hessian may not be positive definite:
+        # shifted until it is, the step goes downhill.
+        shift = 0.0
+        while True:
+            try:
+                np.linalg.cholesky(hessian + shift * np.eye(n))
+                break
+            except np.linalg.LinAlgError:
+                shift = max(2.0 * shift, 1e-3 * k)
+        step = np.linalg.solve(hessian + shift * np.eye(n), -gradient)
+        share = 1.0
+        while True:
+            tried, tried_bend = energy(phi + share * step)
+            if tried <= value or share < 1e-3:
+                break
+            share /= 2
+        if tried > value:  # no step lowers the energy: as low as the rounding lets it go
+            break
+        phi, value, bend = phi + share * step, tried, tried_bend
+        if float(np.abs(share * step).max()) < 1e-12:
+            break
+    gradient = k * (bend - np.append(bend[1:], 0.0)) + w * np.sin(phi)
+    solved = float(np.abs(gradient).max()) < 1e-9 * max(k, float(w[0]))
+    return bend, solved
+
+
+# Consecutive steps at rest that end settling (the links slower than 1 mm/s on average).
+STILL_STEPS = 5
+
+
+def settle(
+    client: BulletClient, cable: Cable, dt_s: float, before_step=None, from_rest: bool = False
+) -> int:
+    """Let the cable come to rest; the physics steps it took. It is put at its static
+    equilibrium first (Cable.hang_still), where it stays: STILL_STEPS steps with the links
+    slower than 1 mm/s on average end it. Where that solve did not converge, or `from_rest`
+    (the reference: the cable let go from its rest shape), it is stepped up to `settle_s` with
+    kinetic damping (velocities zeroed at each peak of the kinetic energy), which converges
+    without the drift out of its plane that heavy damping causes, for a third of that at least
+    (a cable let go from rest moves slower than 1 mm/s in its first steps and at each zeroing).
     `before_step` runs before each step (the other bodies' drives)."""
     previous = 0.0
     rising = False
     steps = round(cable.model.settle_s / dt_s)
+    least = steps // 3 if from_rest or not cable.hang_still() else 0
+    still = 0
     for step in range(steps):
         if before_step is not None:
             before_step()
         cable.apply_bending()
         client.stepSimulation()
         energy = cable.kinetic_energy()
-        if step > steps // 3 and energy < cable.rest_energy:  # after a third at least
-            break
+        still = still + 1 if energy < cable.rest_energy else 0
+        if step >= least and still >= STILL_STEPS:
+            return step + 1
         if energy < previous and rising:
             cable.stop()
             energy = 0.0
@@ -207,3 +300,4 @@ def settle(client: BulletClient, cable: Cable, dt_s: float, before_step=None) ->
         else:
             rising = energy > previous
         previous = energy
+    return steps

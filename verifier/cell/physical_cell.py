@@ -29,7 +29,15 @@ from krlgen.model.robot import MODELS
 from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
 from verifier.cell.barriers import OneWayOptics, OneWaySwitching, ReflexOptics, ReflexSwitching
 from verifier.cell.bullet import BulletClient, pb
-from verifier.cell.cable import CABLE_GROUP, SOLID_GROUP, Cable, CableModel, CableShape, settle
+from verifier.cell.cable import (
+    CABLE_GROUP,
+    GRAVITY_M_S2,
+    SOLID_GROUP,
+    Cable,
+    CableModel,
+    CableShape,
+    settle,
+)
 from verifier.cell.gripper import Gripper, GripperBuild
 from verifier.cell.sight import BarrierSight
 from verifier.controller.kinematics import flange_pose
@@ -130,7 +138,7 @@ class CellSim:
             cid.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0)
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 0)
             cid.resetDebugVisualizerCamera(1.6, 60.0, -20.0, list(fixture_world - [0, 0, 0.3]))
-        cid.setGravity(0, 0, -9.81)
+        cid.setGravity(0, 0, -GRAVITY_M_S2)
         cid.setPhysicsEngineParameter(
             fixedTimeStep=physics.dt_s,
             numSolverIterations=physics.solver_iterations,
