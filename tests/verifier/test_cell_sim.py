@@ -19,6 +19,7 @@ from support import SAMPLES
 from verifier.cell.arm import Arm
 from verifier.cell.bullet import BulletClient, pb
 from verifier.cell.cable import STILL_STEPS, hanging_bend, settle
+from verifier.cell.gripper import Gripper
 from verifier.cell.physical_cell import CellSim, Physics
 from verifier.controller.kinematics import flange_pose, link_frames, solve, start_axes
 from verifier.controller.krc import Controller
@@ -333,6 +334,78 @@ def test_a_swinging_cable_is_stepped_while_it_swings(sim):
         moved.append(float(np.linalg.norm(cable.polyline() - before, axis=1).max()))
     assert count.steps == 40 * 3
     assert min(moved) > 1e-5
+
+
+def shape_points(client, body: int, link: int) -> np.ndarray:
+    """Points on a link's collision shapes, in the link's frame (m): each box's corners, each
+    cylinder's two rims."""
+    points = []
+    for shape in client.getCollisionShapeData(body, link):
+        kind, size, position, orientation = shape[2], shape[3], shape[5], shape[6]
+        if kind == pb.GEOM_BOX:
+            local = [
+                [sx * size[0] / 2, sy * size[1] / 2, sz * size[2] / 2]
+                for sx in (-1, 1)
+                for sy in (-1, 1)
+                for sz in (-1, 1)
+            ]
+        else:
+            length, radius = size[0], size[1]
+            local = [
+                [radius * math.cos(a), radius * math.sin(a), sz * length / 2]
+                for a in np.linspace(0, 2 * math.pi, 12, endpoint=False)
+                for sz in (-1, 1)
+            ]
+        turn = np.array(pb.getMatrixFromQuaternion(orientation)).reshape(3, 3)
+        points.extend(np.array(local) @ turn.T + position)
+    return np.array(points)
+
+
+def longest_path(s: CellSim, start: np.ndarray, move: np.ndarray) -> float:
+    """The longest path (m) any point on the arm's and the gripper's shapes takes while the
+    axes move from `start` by `move` (deg), followed in ten steps."""
+    bodies = [(s.arm.body, link) for link in range(Arm.FLANGE + 1)]
+    bodies += [(s.gripper.body, link) for link in (Gripper.TCP, *Gripper.JAWS)]
+    local = [shape_points(s.client, body, link) for body, link in bodies]
+    paths = [np.zeros(len(points)) for points in local]
+    before = None
+    for k in range(11):
+        axes = start + move * k / 10
+        s.arm.place(axes)
+        s.gripper.place(s._joints(axes))
+        now = []
+        for (body, link), points in zip(bodies, local, strict=True):
+            state = s.client.getLinkState(body, link, computeForwardKinematics=1)
+            turn = np.array(pb.getMatrixFromQuaternion(state[5])).reshape(3, 3)
+            now.append(points @ turn.T + state[4])
+        if before is not None:
+            for path, a, b in zip(paths, before, now, strict=True):
+                path += np.linalg.norm(b - a, axis=1)
+        before = now
+    return max(float(path.max()) for path in paths)
+
+
+def test_no_point_of_the_robot_moves_farther_than_each_axis_turn_times_its_reach():
+    # The resting cable's clearance is used up by the robot's travel, bounded by the axes' turns
+    # times their reach (Arm.reach_m): in seeded poses within 60 deg of the start, no point on
+    # the arm's or the gripper's shapes travels farther while one axis turns by 1 deg, or all
+    # by up to 3 deg; and for each axis some pose comes near its bound (A4 and A5 within
+    # 0.1 %, A1 and A2 within 25 %, A6 a cylinder in its box's corners, 71 %).
+    rng = np.random.default_rng(5)
+    tightest = np.zeros(6)
+    with CellSim(CELL, seed=SEED) as s:
+        for _ in range(8):
+            start = np.array(s.start_axes) + rng.uniform(-60, 60, 6)
+            for axis in range(6):
+                move = np.zeros(6)
+                move[axis] = 1.0
+                bound = math.radians(1.0) * s._reach_m[axis]
+                longest = longest_path(s, start, move)
+                assert longest <= bound + 1e-9
+                tightest[axis] = max(tightest[axis], longest / bound)
+            move = rng.uniform(-3, 3, 6)
+            assert longest_path(s, start, move) <= np.abs(np.radians(move)) @ s._reach_m + 1e-9
+    assert np.all(tightest >= (0.7, 0.7, 0.9, 0.99, 0.99, 0.65))
 
 
 def test_the_clearance_of_a_resting_cable_skips_only_bodies_beyond_its_range(sim):

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from krlgen.model.robot import RobotModel
-from verifier.cell.bullet import BulletClient, matrix_from_quaternion, pb
+from verifier.cell.bullet import BulletClient, bounds_corners, matrix_from_quaternion, pb
 from verifier.cell.cable import ARM_GROUP, CABLE_GROUP
 from verifier.controller.kinematics import LINK_JOINT_AXES, link_joint_origins
 
@@ -191,6 +191,41 @@ class Arm:
         """The measured joint positions, as KUKA axis angles in degrees."""
         states = self.client.getJointStates(self.body, self.joints)
         return tuple(math.degrees(s[0]) for s in states)
+
+    def reach_m(self, carried: np.ndarray) -> np.ndarray:
+        """For each of A1..A6, a distance from its axis beyond which no point of the arm that it
+        turns lies, in any pose, nor any of the points `carried` (m, in the FLANGE frame: what
+        the flange carries): the robot's points move by at most the sum of each axis' turn (rad)
+        times this. Each link's shapes lie in the box of its broadphase bounds, taken into the
+        link's own frame once (the FLANGE's, with what it carries, into A6's: it is fixed to
+        it). From axis i a point of link i lies at its own distance from the axis; a point of a
+        later link j no farther than the next joint's distance from the axis plus the joints'
+        distances along the chain to link j plus the point's from link j's joint (the triangle
+        inequality)."""
+        last = self.FLANGE - 1  # A6's link, which carries the FLANGE
+        origins = [np.array(o) * MM for o in link_joint_origins(self.model)]
+        axes = [np.array(a, dtype=float) for a in LINK_JOINT_AXES]
+        poses = [self.link_pose(link) for link in range(self.FLANGE + 1)]
+        own = [  # each link's bounding box corners in its own frame
+            (bounds_corners(self.client, self.body, link) - pose[:3, 3]) @ pose[:3, :3]
+            for link, pose in enumerate(poses)
+        ]
+        flange = np.linalg.inv(poses[last]) @ poses[self.FLANGE]
+        fixed = np.vstack([own[self.FLANGE], carried]) @ flange[:3, :3].T + flange[:3, 3]
+        own[last] = np.vstack([own[last], fixed])
+        reach = np.zeros(6)
+        for i in range(6):
+            along = own[i] @ axes[i]
+            nearest = float(np.sqrt(np.max(np.sum(own[i] ** 2, axis=1) - along**2)))
+            chain = 0.0
+            for j in range(i + 1, last + 1):
+                step = origins[j]
+                if j == i + 1:  # the next joint: its distance from the axis
+                    step = step - (step @ axes[i]) * axes[i]
+                chain += float(np.linalg.norm(step))
+                nearest = max(nearest, chain + float(np.linalg.norm(own[j], axis=1).max()))
+            reach[i] = nearest
+        return reach
 
     def link_pose(self, link: int) -> np.ndarray:
         """The measured frame of `link` (0-5 = A1..A6, 6 = FLANGE) in the world, 4x4, m."""

@@ -105,6 +105,12 @@ class BulletClient:
         self.id = None
 
 
+def bounds_corners(client: BulletClient, body: int, link: int) -> np.ndarray:
+    """The eight corners (m, world) of the box in which the broadphase holds a link's shapes."""
+    low, high = client.getAABB(body, link)
+    return np.array([[(low, high)[b >> k & 1][k] for k in range(3)] for b in range(8)])
+
+
 def quaternion_from_matrix(r: np.ndarray) -> tuple[float, float, float, float]:
     """PyBullet's quaternion (x, y, z, w) of a rotation matrix, through KUKA's A, B, C (the one
     conversion, krlgen.model.frames.abc_from_matrix) and PyBullet's own Euler convention

@@ -28,7 +28,7 @@ from krlgen.model.frames import Frame, abc_from_matrix
 from krlgen.model.robot import MODELS
 from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
 from verifier.cell.barriers import OneWayOptics, OneWaySwitching, ReflexOptics, ReflexSwitching
-from verifier.cell.bullet import BulletClient, pb
+from verifier.cell.bullet import BulletClient, bounds_corners, pb
 from verifier.cell.cable import (
     CABLE_GROUP,
     GRAVITY_M_S2,
@@ -173,6 +173,13 @@ class CellSim:
         self._start_joints = self._joints(self.start_axes)
         self.gripper.place(self._start_joints)
         self.gripper.command(closing=False)
+        # How far a turn of each axis (rad) moves a point of the robot at most (m): the arm's
+        # links and the gripper it carries (its open jaws' bounds: closing moves them inwards).
+        flange = self.arm.link_pose(Arm.FLANGE)
+        carried = np.vstack(
+            [bounds_corners(cid, self.gripper.body, link) for link in (Gripper.TCP, *Gripper.JAWS)]
+        )
+        self._reach_m = self.arm.reach_m((carried - flange[:3, 3]) @ flange[:3, :3])
         self._settled = cid.saveState()
         if self.gui:
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
@@ -347,23 +354,20 @@ class CellSim:
     # While the cable hangs still and nothing of the robot comes within this distance of it,
     # nothing can move it: the cell does not step the physics (_cable_rests).
     REST_CLEARANCE_M = 0.02
-    # Farther than any point of the arm or the gripper lies from an axis that turns it (m): the
-    # KR 15's reach is 1.5 m, the gripper's tips 0.2 m beyond the flange.
-    ROBOT_RADIUS_M = 2.0
 
     def _cable_rests(self, start: np.ndarray, goal: np.ndarray) -> bool:
         """Whether the cable stays as it is while the robot moves from `start` to `goal`
         (axes, deg): it hangs still (its links slower than 1 mm/s on average, as at the end of
         settling), the jaws stand at the end of their travel, and no point of the arm or the
         gripper comes within REST_CLEARANCE_M of it on the way (none travels farther than the
-        axes' turn times ROBOT_RADIUS_M). Then stepping the physics would only keep the cable
-        where it hangs, and the cell does not step it (`_follow_resting`): most of a trial's
-        approach and scan costs no physics. The clearance once measured lasts until the
-        robot's travel since has used it up (`_rest_budget_m`)."""
+        sum of each axis' turn times its reach, Arm.reach_m). Then stepping the physics would
+        only keep the cable where it hangs, and the cell does not step it (`_follow_resting`):
+        most of a trial's approach and scan costs no physics. The clearance once measured
+        lasts until the robot's travel since has used it up (`_rest_budget_m`)."""
         cable = self.cable
         if cable is None or not self.physics.skip_while_resting or self.gui:
             return False
-        travel = float(np.abs(np.radians(goal - start)).sum()) * self.ROBOT_RADIUS_M
+        travel = float(np.abs(np.radians(goal - start)) @ self._reach_m)
         if self._pushed:  # forces wait for the next step: step it, then ask again
             self._pushed = False
             return False
