@@ -210,11 +210,11 @@ def hanging_bend(
     rest: np.ndarray, k: float, segment_m: float, segment_weight_n: float, iterations: int = 30
 ) -> tuple[np.ndarray, bool]:
     """The joints' turns away from their rest (rad) of a chain of equal links hanging in a
-    vertical plane, each joint
-    a torsion spring of stiffness `k` (N m/rad) with its rest turn `rest[i]`, joint 0 at the
-    fixture, every link of weight `segment_weight_n` with its centre of mass mid-link: the
-    minimum of the springs' and gravity's energy nearest the rest shape (Newton's method from
-    it, each step halved until the energy falls), and whether it converged.
+    vertical plane, each joint a torsion spring of stiffness `k` (N m/rad) with its rest turn
+    `rest[i]`, joint 0 at the fixture, every link of weight `segment_weight_n` with its centre
+    of mass mid-link: the minimum of the springs' and gravity's energy nearest the rest shape
+    (Newton's method from it, each step halved until the energy falls), and whether it
+    converged.
 
     With phi_i the angle of link i from the vertical (the sum of the turns down to it), the
     energy is k/2 sum (turn_i - rest_i)^2 - sum w_i cos(phi_i), where w_i is the weight below
@@ -268,25 +268,20 @@ def hanging_bend(
 STILL_STEPS = 5
 
 
-def settle(
-    client: BulletClient, cable: Cable, dt_s: float, before_step=None, from_rest: bool = False
-) -> int:
+def settle(client: BulletClient, cable: Cable, dt_s: float, from_rest: bool = False) -> int:
     """Let the cable come to rest; the physics steps it took. It is put at its static
     equilibrium first (Cable.hang_still), where it stays: STILL_STEPS steps with the links
     slower than 1 mm/s on average end it. Where that solve did not converge, or `from_rest`
     (the reference: the cable let go from its rest shape), it is stepped up to `settle_s` with
     kinetic damping (velocities zeroed at each peak of the kinetic energy), which converges
     without the drift out of its plane that heavy damping causes, for a third of that at least
-    (a cable let go from rest moves slower than 1 mm/s in its first steps and at each zeroing).
-    `before_step` runs before each step (the other bodies' drives)."""
+    (let go from rest, it moves slower than 1 mm/s in its first steps and at each zeroing)."""
     previous = 0.0
     rising = False
     steps = round(cable.model.settle_s / dt_s)
     least = steps // 3 if from_rest or not cable.hang_still() else 0
     still = 0
     for step in range(steps):
-        if before_step is not None:
-            before_step()
         cable.apply_bending()
         client.stepSimulation()
         energy = cable.kinetic_energy()
