@@ -106,24 +106,28 @@ class BarrierSight:
         self._ray_ends = np.vstack(
             [lens, beam_from, lens + self._sight * (self.range_mm[1] * MM), beam_to]
         )
+        ends = self._ray_ends  # their box in the TCP frame, turned with it: the box asked about
+        self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
+        self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
 
     def look(self, r: np.ndarray, p: np.ndarray) -> tuple[tuple[float, float] | None, float]:
         """What the barriers see of the cable with the TCP at `p` turned by `r` (m, world): where
         the cable crosses B1's spot (`cable_in_spot`; None where no ray of B1 hits it) and the
         share of B2's rays it blocks. The rays are cast only where a link of the cable lies in
-        the box around them: Bullet's ray test looks only at the bodies whose bounding boxes a
-        ray crosses, the boxes this asks about first, at a fraction of the test's cost."""
+        a box around them (the box of their ends in the TCP frame, turned with it and bounded
+        along the world's axes): Bullet's ray test looks only at the bodies whose bounding boxes
+        a ray crosses, the boxes this asks about first, at a fraction of the test's cost. The
+        box costs two products; the ends' own bounds, tighter, cost more than they save."""
         cable = self.cable
         if cable is None:
             return None, 0.0
-        ends = self._ray_ends @ r.T + p
-        near = self.client.getOverlappingObjects(
-            ends.min(axis=0).tolist(), ends.max(axis=0).tolist()
-        )
+        centre = r @ self._rays_centre + p
+        half = np.abs(r) @ self._rays_half
+        near = self.client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
         if near is None or not any(item[0] == cable for item in near):
             return None, 0.0
         m = self._rays
-        points = ends.tolist()
+        points = (self._ray_ends @ r.T + p).tolist()
         hits = self.client.rayTestBatch(points[:m], points[m:], collisionFilterMask=CABLE_GROUP)
         n = self._b1_rays
         seen = self.cable_in_spot([hit for hit in hits[:n] if hit[0] == cable], r, p)
