@@ -121,7 +121,14 @@ def bent_cell(bend: float, stiffness: float | None = None):
 
 @pytest.mark.parametrize(
     ("bend", "stiffness", "seed"),
-    [(None, None, 1), (None, None, 2), (None, None, 3), (150.0, None, 1), (60.0, 0.005, 1)],
+    [
+        (None, None, 1),
+        (None, None, 2),
+        (None, None, 3),
+        (150.0, None, 1),
+        (60.0, 0.005, 1),
+        (60.0, 0.5, 1),
+    ],
 )
 def test_the_cable_is_put_where_it_hangs_still_and_stays_there(bend, stiffness, seed):
     # The settled cable is the static equilibrium of its springs and gravity (Cable.hang_still):
@@ -157,6 +164,40 @@ def test_the_cable_let_go_from_its_rest_shape_comes_to_where_the_static_solve_pu
         steps = settle(s.client, cable, s.physics.dt_s, from_rest=True)
         assert steps > 100
         assert np.linalg.norm(cable.polyline() - solved, axis=1).max() < 0.0005
+
+
+@pytest.mark.parametrize(
+    ("stiffness", "mass"), [(0.05, 0.25), (0.2, 0.25), (2.0, 0.25), (0.02, 0.05)]
+)
+def test_a_stiffer_or_lighter_cable_let_go_from_rest_comes_to_rest(stiffness, mass):
+    # The explicit bending springs at 4 ms are stable only up to a spring frequency (the
+    # samples' cables: 75 and 85 rad/s). A cable stiffer or lighter than those, with its links'
+    # inertia raised x100 only, never came to rest in settle_s and, put at its equilibrium,
+    # swung away (0.3-0.7 m in 0.8 s at 0.05-0.5 N m^2); its inertia is now raised until its
+    # springs swing no faster than CableModel.max_spring_rad_s.
+    cell = CELL.model_copy(
+        update={
+            "cable": CELL.cable.model_copy(
+                update={
+                    "rest_bend": 60.0,
+                    "bend_uncertainty": 0,
+                    "bending_stiffness": stiffness,
+                    "mass_per_length": mass,
+                }
+            )
+        }
+    )
+    with CellSim(cell, seed=SEED) as s:
+        cable = s.cable
+        cable.client.resetJointStatesMultiDof(
+            cable.body,
+            cable.joints,
+            targetValues=[[0.0, 0.0, 0.0, 1.0]] * cable.n,
+            targetVelocities=[[0.0, 0.0, 0.0]] * cable.n,
+        )
+        limit = round(cable.model.settle_s / s.physics.dt_s)
+        assert settle(s.client, cable, s.physics.dt_s, from_rest=True) < limit
+        assert cable.kinetic_energy() < cable.rest_energy
 
 
 def test_the_hanging_solve_keeps_a_stiff_chain_bent_and_hangs_a_limp_one_straight_down():

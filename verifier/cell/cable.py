@@ -34,6 +34,11 @@ class CableModel:
 
     links: int = 20  # 35 mm segments for 0.7 m; at most 30 per multibody (PyBullet)
     inertia_scale: float = 100.0  # x100 is the minimum stable at N=20, 4 ms
+    # The fastest a joint's bending spring may swing, sqrt(k / I) (rad/s), for the explicit
+    # springs to stay stable in 4 ms steps: cable form C's (EI 0.02 N m^2, 0.2 kg/m, 12 mm) at
+    # x100, the fastest measured stable; form A at EI 0.05 N m^2 (119 rad/s) is not. A stiffer
+    # or lighter cable gets its links' rotational inertia raised further, to this.
+    max_spring_rad_s: float = 85.0
     damping_ratio: float = 0.5  # zeta of each joint's spring-damper
     friction: float = 0.6  # lateral friction of the cable's surface
     link_damping: float = 0.04  # PyBullet's linear/angular damping of the links
@@ -109,6 +114,10 @@ class Cable:
         )
         bending_inertia = m * (3 * r * r + seg * seg) / 12
         inertia = model.inertia_scale * bending_inertia  # twist raised to bending too
+        # A spring that would swing faster than max_spring_rad_s (stiff or light cables) gets
+        # the inertia that slows it to that; the samples' cables keep the scale's.
+        k = bending_stiffness / seg
+        inertia = max(inertia, k / model.max_spring_rad_s**2 - m * (seg / 2) ** 2)
         for link in self.joints:
             client.changeDynamics(self.body, link, localInertiaDiagonal=[inertia] * 3)
             client.changeDynamics(
@@ -121,7 +130,7 @@ class Cable:
             client.setCollisionFilterGroupMask(
                 self.body, link, CABLE_GROUP, CABLE_GROUP | SOLID_GROUP | ARM_GROUP
             )
-        self.stiffness = bending_stiffness / seg  # k = EI / l per joint
+        self.stiffness = k  # EI / l per joint
         # Effective inertia of a segment swinging about its joint: the raised own inertia plus
         # the point mass at half a segment.
         i_eff = inertia + m * (seg / 2) ** 2
