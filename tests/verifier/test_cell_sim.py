@@ -111,12 +111,25 @@ def test_a_larger_drawn_bend_moves_the_free_end_further_out():
     assert ends[1] > 0.03
 
 
-def bent_cell(bend: float, stiffness: float | None = None):
-    """The sample cell with a cable of this rest bend (deg, no spread) and bending stiffness."""
+def bent_cell(bend: float, stiffness: float | None = None, mass: float | None = None):
+    """The sample cell with a cable of this rest bend (deg, no spread), bending stiffness and
+    mass per length."""
     update = {"rest_bend": bend, "bend_uncertainty": 0}
     if stiffness is not None:
         update["bending_stiffness"] = stiffness
+    if mass is not None:
+        update["mass_per_length"] = mass
     return CELL.model_copy(update={"cable": CELL.cable.model_copy(update=update)})
+
+
+def let_go_from_rest(cable) -> None:
+    """Put the cable back in its rest shape (every joint unturned), at rest."""
+    cable.client.resetJointStatesMultiDof(
+        cable.body,
+        cable.joints,
+        targetValues=[[0.0, 0.0, 0.0, 1.0]] * cable.n,
+        targetVelocities=[[0.0, 0.0, 0.0]] * cable.n,
+    )
 
 
 @pytest.mark.parametrize(
@@ -154,12 +167,7 @@ def test_the_cable_let_go_from_its_rest_shape_comes_to_where_the_static_solve_pu
         cable = s.cable
         assert cable.hang_still()
         solved = cable.polyline()
-        cable.client.resetJointStatesMultiDof(
-            cable.body,
-            cable.joints,
-            targetValues=[[0.0, 0.0, 0.0, 1.0]] * cable.n,
-            targetVelocities=[[0.0, 0.0, 0.0]] * cable.n,
-        )
+        let_go_from_rest(cable)
         assert np.linalg.norm(cable.polyline() - solved, axis=1).max() > 0.01  # let go from rest
         steps = settle(s.client, cable, s.physics.dt_s, from_rest=True)
         assert steps > 100
@@ -175,26 +183,9 @@ def test_a_stiffer_or_lighter_cable_let_go_from_rest_comes_to_rest(stiffness, ma
     # inertia raised x100 only, never came to rest in settle_s and, put at its equilibrium,
     # swung away (0.3-0.7 m in 0.8 s at 0.05-0.5 N m^2); its inertia is now raised until its
     # springs swing no faster than CableModel.max_spring_rad_s.
-    cell = CELL.model_copy(
-        update={
-            "cable": CELL.cable.model_copy(
-                update={
-                    "rest_bend": 60.0,
-                    "bend_uncertainty": 0,
-                    "bending_stiffness": stiffness,
-                    "mass_per_length": mass,
-                }
-            )
-        }
-    )
-    with CellSim(cell, seed=SEED) as s:
+    with CellSim(bent_cell(60.0, stiffness, mass), seed=SEED) as s:
         cable = s.cable
-        cable.client.resetJointStatesMultiDof(
-            cable.body,
-            cable.joints,
-            targetValues=[[0.0, 0.0, 0.0, 1.0]] * cable.n,
-            targetVelocities=[[0.0, 0.0, 0.0]] * cable.n,
-        )
+        let_go_from_rest(cable)
         limit = round(cable.model.settle_s / s.physics.dt_s)
         assert settle(s.client, cable, s.physics.dt_s, from_rest=True) < limit
         assert cable.kinetic_energy() < cable.rest_energy

@@ -242,10 +242,13 @@ def hanging_bend(
         bend = np.diff(phi, prepend=0.0) - rest
         return 0.5 * k * float(bend @ bend) - float(w @ np.cos(phi)), bend
 
+    def gradient(phi: np.ndarray, bend: np.ndarray) -> np.ndarray:
+        return k * (bend - np.append(bend[1:], 0.0)) + w * np.sin(phi)
+
     phi = np.cumsum(rest)
     value, bend = energy(phi)
     for _ in range(iterations):
-        gradient = k * (bend - np.append(bend[1:], 0.0)) + w * np.sin(phi)
+        slope = gradient(phi, bend)
         hessian = np.diag(diagonal + w * np.cos(phi)) + coupling
         # Where links stand above the horizontal the Hessian may not be positive definite:
         # shifted until it is, the step goes downhill.
@@ -256,7 +259,7 @@ def hanging_bend(
                 break
             except np.linalg.LinAlgError:
                 shift = max(2.0 * shift, 1e-3 * k)
-        step = np.linalg.solve(hessian + shift * np.eye(n), -gradient)
+        step = np.linalg.solve(hessian + shift * np.eye(n), -slope)
         share = 1.0
         while True:
             tried, tried_bend = energy(phi + share * step)
@@ -268,8 +271,7 @@ def hanging_bend(
         phi, value, bend = phi + share * step, tried, tried_bend
         if float(np.abs(share * step).max()) < 1e-12:
             break
-    gradient = k * (bend - np.append(bend[1:], 0.0)) + w * np.sin(phi)
-    solved = float(np.abs(gradient).max()) < 1e-9 * max(k, float(w[0]))
+    solved = float(np.abs(gradient(phi, bend)).max()) < 1e-9 * max(k, float(w[0]))
     return bend, solved
 
 
@@ -288,7 +290,8 @@ def settle(client: BulletClient, cable: Cable, dt_s: float, from_rest: bool = Fa
     previous = 0.0
     rising = False
     steps = round(cable.model.settle_s / dt_s)
-    least = steps // 3 if from_rest or not cable.hang_still() else 0
+    hanging = not from_rest and cable.hang_still()
+    least = 0 if hanging else steps // 3
     still = 0
     for step in range(steps):
         cable.apply_bending()

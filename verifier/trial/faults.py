@@ -31,8 +31,6 @@ from krlgen.model.cell import FAULT_NAMES, Cell, Tolerance
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.frames import rotate
 
-G = 9.81
-
 
 class Fault:
     """A fault of the physical cell; the base class changes nothing."""
@@ -465,6 +463,7 @@ class SwingingCable(Fault):
 
     def _push(self, controller, sim) -> None:
         from verifier.cell.bullet import pb
+        from verifier.cell.cable import GRAVITY_M_S2
 
         if self.pushed or controller.time_s < self.at_s - 1e-9:
             return
@@ -480,7 +479,7 @@ class SwingingCable(Fault):
         def mode(below_m: float) -> float:
             return _bessel_j0(2.405 * math.sqrt(max(0.0, length - below_m) / length))
 
-        speed = self.amplitude_mm / 1000 * 1.2025 * math.sqrt(G / length) / mode(grasp)
+        speed = self.amplitude_mm / 1000 * 1.2025 * math.sqrt(GRAVITY_M_S2 / length) / mode(grasp)
         turn = (push[1], -push[0], 0.0)  # push x up: a link whose lower end moves faster
         states = sim.client.getLinkStates(cable.body, cable.joints)
         dt = sim.physics.dt_s
