@@ -347,6 +347,44 @@ def test_a_scan_past_a_resting_cable_costs_few_physics_steps_and_sees_the_same()
         assert t_rest == pytest.approx(t_step, abs=0.005)
 
 
+@pytest.mark.parametrize("beside_mm", [8.0, 0.0], ids=["a-jaw-strikes-it", "it-enters-the-jaws"])
+def test_a_resting_cable_is_touched_as_when_every_step_is_stepped(beside_mm):
+    # The open gripper is fed along xi at 0.1 m/s through the resting cable: 8 mm beside it a
+    # jaw's tip strikes it head-on, centred the cable passes between the jaws until the palm
+    # meets it. Resting, the cell steps the physics only once the robot could come within
+    # REST_CLEARANCE_M of the cable in a tick: the touch comes at the same physics step, with
+    # the same force, and leaves the cable where it leaves it when every step is stepped.
+    seen = {}
+    for skip in (False, True):
+        with CellSim(CELL, seed=SEED, physics=Physics(skip_while_resting=skip)) as s:
+            x, y = s.cable_at(CELL.skill.start.z)
+            axes = path_axes(s, line((x - 60.0, y + beside_mm), (x + 15.0, y + beside_mm), 0.1))
+            s.reset(axes[0])
+            count = StepCount(s)
+            touch = []
+            watch = s._watch_contacts
+
+            def watching(s=s, count=count, touch=touch, watch=watch):
+                watch()
+                if not touch and (s.jaw_touched_before_grip or s.palm_touched):
+                    touch.append((s.time_s, count.steps, s.max_contact_force_n))
+
+            s._watch_contacts = watching
+            drive(s, axes)
+            seen[skip] = (touch, s.cable.polyline())
+    (touch_stepped, line_stepped), (touch_resting, line_resting) = seen[False], seen[True]
+    assert len(touch_stepped) == len(touch_resting) == 1
+    (t_stepped, steps_stepped, force_stepped), (t_resting, steps_resting, force_resting) = (
+        touch_stepped[0],
+        touch_resting[0],
+    )
+    assert t_resting == pytest.approx(t_stepped, abs=1e-9)
+    assert force_resting == pytest.approx(force_stepped, rel=1e-3)
+    assert np.linalg.norm(line_resting - line_stepped, axis=1).max() < 1e-5
+    if beside_mm:  # nothing near the cable until the jaw's tip: a few ticks stepped before it
+        assert steps_resting <= 20 < steps_stepped / 4
+
+
 def test_a_swinging_cable_is_stepped_while_it_swings(sim):
     # The robot stands at the start, 40 mm and more from the cable, which a push has set
     # swinging (about 5 mm/s): the cell steps it at every tick, as it would not if it hung still.

@@ -352,8 +352,15 @@ class CellSim:
         return self.switches[found:]
 
     # While the cable hangs still and nothing of the robot comes within this distance of it,
-    # nothing can move it: the cell does not step the physics (_cable_rests).
-    REST_CLEARANCE_M = 0.02
+    # nothing can move it: the cell does not step the physics (_cable_rests). Bullet's contact
+    # between two bodies a distance d apart pushes only when they close by more than d within
+    # the step (the solver's normal impulse is (-closing speed - d / dt) times the effective
+    # mass, clamped at zero, and friction is bounded by it), and the clearance is spent on the
+    # robot's travel, so any margin above zero would do: 1 mm covers the distance query's
+    # tolerance and the creep (under 1 mm/s) that resting leaves out (docs/sources.md, PyBullet).
+    # Until December 2026 this was a cautious 20 mm, and the cable was stepped for nothing during
+    # the last 20 mm of every approach (a tenth of a trial's cost).
+    REST_CLEARANCE_M = 0.001
 
     def _cable_rests(self, start: np.ndarray, goal: np.ndarray) -> bool:
         """Whether the cable stays as it is while the robot moves from `start` to `goal`
