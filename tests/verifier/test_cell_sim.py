@@ -507,6 +507,40 @@ def test_the_clearance_of_a_resting_cable_skips_only_bodies_beyond_its_range(sim
         assert sim._clearance(within) == min(within, full)
 
 
+def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
+    # While the cable rests, the barriers ask in the TCP frame whether a ray may meet it
+    # (BarrierSight._may_cross) instead of asking Bullet's broadphase: over poses in front of,
+    # beside and around the cable, what they see must be what the broadphase's way gives, and
+    # the near misses of the broadphase's boxes must mostly cost no ray test.
+    sim.reset()
+    sim.follow(TICK, sim.start_axes)
+    assert sim._resting
+    resting = sim._resting_cable()
+    casts = []
+    cast = sim.client.rayTestBatch
+
+    def counted(*args, **kwargs):
+        casts.append(1)
+        return cast(*args, **kwargs)
+
+    sim.client.rayTestBatch = counted
+    x, y = sim.cable_at(CELL.skill.start.z)
+    seen = skipped = 0
+    for xi in (-250.0, -100.0, -40.0, 0.0):
+        for axes in path_axes(sim, line((x + xi, y - 150), (x + xi, y + 150), 0.5)):
+            pose = sim.tcp_world(axes)
+            r, p = pose[:3, :3], pose[:3, 3] * 0.001
+            before = len(casts)
+            boxes = sim.sight.look(r, p)
+            by_boxes = len(casts) - before
+            before = len(casts)
+            assert sim.sight.look(r, p, resting) == boxes
+            skipped += by_boxes - (len(casts) - before)
+            seen += boxes != (None, 0.0)
+    sim.client.rayTestBatch = cast
+    assert seen >= 10 and skipped >= 20
+
+
 def test_a_different_seed_draws_a_different_cable(sim):
     with CellSim(CELL, seed=SEED + 1) as other:
         assert other.fixture_mm != sim.fixture_mm
@@ -545,11 +579,11 @@ def test_the_gripper_stands_at_the_axes_when_the_barriers_look(skip):
         looked = []
         sense = s._sense
 
-        def looking(r=None, p=None):
+        def looking(r=None, p=None, resting=None):
             if p is None:
                 p = s.gripper.tcp()[1]
             looked.append((s.time_s, p * 1000))
-            sense(r, p)
+            sense(r, p, resting)
 
         s._sense = looking
         worst_body = 0.0

@@ -39,7 +39,7 @@ from verifier.cell.cable import (
     settle,
 )
 from verifier.cell.gripper import Gripper, GripperBuild
-from verifier.cell.sight import BarrierSight
+from verifier.cell.sight import BarrierSight, RestingCable
 from verifier.controller.kinematics import flange_pose
 
 __all__ = ["ArmBuild", "CellSim", "GraspState", "GripperBuild", "Physics"]
@@ -226,6 +226,7 @@ class CellSim:
         self._axes = None if axes is None else tuple(axes)
         self._resting = False  # the physics not stepped while the cable rests (_cable_rests)
         self._resting_box: list | None = None  # around the resting cable (_near_resting_cable)
+        self._resting_line: RestingCable | None = None  # its centre line (_resting_cable)
         self._rest_budget_m = 0.0
         self._robot_near = False  # the last clearance found the robot within CLEARANCE_RANGE_M
         self._pushed = False  # something other than the robot pushes the cable (push_cable)
@@ -320,8 +321,7 @@ class CellSim:
         if self._cable_rests(start, goal):
             self._follow_resting(start, goal, steps, axis_speed)
         else:
-            self._resting = False  # stepped: it must hang still again before it rests
-            self._resting_box = None
+            self._stepped()
             before = start
             move = goal - start
             for k in range(1, steps + 1):
@@ -436,7 +436,7 @@ class CellSim:
         nothing, at about seven times the cost of this question. The cable's box is taken once while
         it rests (it does not move until it is stepped)."""
         if self._resting_box is None:
-            line = self.cable.polyline()
+            line = self._resting_cable().line
             around = self.cable.radius_m + self.CLEARANCE_RANGE_M + 1e-6
             self._resting_box = [
                 (line.min(axis=0) - around).tolist(),
@@ -445,6 +445,19 @@ class CellSim:
         near = self.client.getOverlappingObjects(*self._resting_box) or ()
         found = {item[0] for item in near}
         return [body for body in bodies if body in found]
+
+    def _resting_cable(self) -> RestingCable:
+        """The resting cable's centre line, taken once while it rests."""
+        if self._resting_line is None:
+            self._resting_line = RestingCable(self.cable.polyline())
+        return self._resting_line
+
+    def _stepped(self) -> None:
+        """Say that the physics is stepped: the cable must hang still again before it rests,
+        and what was taken of it while it rested is forgotten."""
+        self._resting = False
+        self._resting_box = None
+        self._resting_line = None
 
     def _follow_resting(
         self, start: np.ndarray, goal: np.ndarray, steps: int, axis_speed: np.ndarray
@@ -460,7 +473,7 @@ class CellSim:
             at = start + move * (k / steps)
             pose = self.tcp_world(at)
             self.time_s = t0 + k * dt
-            self._sense(pose[:3, :3], pose[:3, 3] * MM)
+            self._sense(pose[:3, :3], pose[:3, 3] * MM, self._resting_cable())
         if not np.array_equal(at, goal):  # the last step's axes are the goal's, but for rounding
             pose = self.tcp_world(goal)
         joints = self._joints_at(pose)
@@ -470,12 +483,17 @@ class CellSim:
 
     # --- sensors and readings ----------------------------------------------------------------
 
-    def _sense(self, r: np.ndarray | None = None, p: np.ndarray | None = None) -> None:
+    def _sense(
+        self,
+        r: np.ndarray | None = None,
+        p: np.ndarray | None = None,
+        resting: RestingCable | None = None,
+    ) -> None:
         """The barriers at the end of a physics step, the TCP turned by `r` at `p` (m, world;
-        by default where the gripper stands)."""
+        by default where the gripper stands), the cable `resting` where it hangs still."""
         if r is None:
             r, p = self.gripper.tcp()
-        seen, covered = self.sight.look(r, p)
+        seen, covered = self.sight.look(r, p, resting)
         dt = self.physics.dt_s
         before = self._seen_before if self._seen_before is not None else seen
         light = self.sight.light
@@ -587,6 +605,7 @@ class CellSim:
     def _step_holding(self) -> None:
         """One physics step after the program has ended: the robot and the jaws keep their
         commands, the cable its bending springs."""
+        self._stepped()
         self.cable.apply_bending()
         self.client.stepSimulation()
 

@@ -32,6 +32,19 @@ from verifier.cell.cable import CABLE_GROUP
 from verifier.cell.ideal_cell import IdealCell
 
 MM = 0.001
+# What the boxes that a resting cable is asked about (BarrierSight._may_cross) leave around the
+# cable's surface (m): more than Bullet's ray test misses a capsule by.
+RESTING_MARGIN_M = 0.001
+
+
+class RestingCable:
+    """The centre line (m, world: the fixture, every joint and the free end) of a cable that
+    hangs still, and its bounds, for BarrierSight.look while nothing moves it."""
+
+    def __init__(self, line: np.ndarray):
+        self.line = line
+        self.lo = line.min(axis=0)
+        self.hi = line.max(axis=0)
 
 
 class BarrierSight:
@@ -101,31 +114,48 @@ class BarrierSight:
         # Every ray's ends in the TCP frame, B1's 7 first, all starts and then all ends: one
         # product per step places them all.
         lens = self._lens + self._bundle
-        self._b1_rays = len(lens)
-        self._rays = len(lens) + len(beam_from)
+        self._b1_rays = n_b1 = len(lens)
+        self._rays = m = len(lens) + len(beam_from)
         self._ray_ends = np.vstack(
             [lens, beam_from, lens + self._sight * (self.range_mm[1] * MM), beam_to]
         )
         ends = self._ray_ends  # their box in the TCP frame, turned with it: the box asked about
         self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
         self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
+        # For a cable that rests (look's `resting`): each barrier's rays' box in the TCP frame,
+        # widened by the cable's radius and a millimetre, and how far from the TCP any ray ends.
+        widen = self._cable_radius_m + RESTING_MARGIN_M
+        groups = (np.vstack([ends[:n_b1], ends[m : m + n_b1]]), np.vstack([beam_from, beam_to]))
+        self._boxes_lo = np.array([g.min(axis=0) for g in groups]) - widen
+        self._boxes_hi = np.array([g.max(axis=0) for g in groups]) + widen
+        self._reach_m = float(np.linalg.norm(ends, axis=1).max()) + widen
 
-    def look(self, r: np.ndarray, p: np.ndarray) -> tuple[tuple[float, float] | None, float]:
+    def look(
+        self, r: np.ndarray, p: np.ndarray, resting: RestingCable | None = None
+    ) -> tuple[tuple[float, float] | None, float]:
         """What the barriers see of the cable with the TCP at `p` turned by `r` (m, world): where
         the cable crosses B1's spot (`cable_in_spot`; None where no ray of B1 hits it) and the
-        share of B2's rays it blocks. The rays are cast only where a link of the cable lies in
-        a box around them (the box of their ends in the TCP frame, turned with it and bounded
-        along the world's axes): Bullet's ray test looks only at the bodies whose bounding boxes
-        a ray crosses, the boxes this asks about first, at a fraction of the test's cost. The
-        box costs two products; the ends' own bounds, tighter, cost more than they save."""
+        share of B2's rays it blocks. The rays are cast only where the cable may lie on one:
+        for a cable that moves, where a link of it lies in a box around them (the box of their
+        ends in the TCP frame, turned with it and bounded along the world's axes): Bullet's ray
+        test looks only at the bodies whose bounding boxes a ray crosses, the boxes this asks
+        about first, at a fraction of the test's cost (the ends' own bounds, tighter, cost more
+        than they save). A cable that `resting` says hangs still is asked about in the TCP
+        frame instead (`_may_cross`), which also leaves out most of the boxes' near misses."""
         cable = self.cable
         if cable is None:
             return None, 0.0
-        centre = r @ self._rays_centre + p
-        half = np.abs(r) @ self._rays_half
-        near = self.client.getOverlappingObjects((centre - half).tolist(), (centre + half).tolist())
-        if near is None or not any(item[0] == cable for item in near):
-            return None, 0.0
+        if resting is not None:
+            if not self._may_cross(resting, r, p):
+                return None, 0.0
+        else:
+            centre = r @ self._rays_centre + p
+            half = np.abs(r) @ self._rays_half
+            near = self.client.getOverlappingObjects(
+                (centre - half).tolist(), (centre + half).tolist()
+            )
+            if near is None or not any(item[0] == cable for item in near):
+                return None, 0.0
         m = self._rays
         points = (self._ray_ends @ r.T + p).tolist()
         hits = self.client.rayTestBatch(points[:m], points[m:], collisionFilterMask=CABLE_GROUP)
@@ -133,6 +163,21 @@ class BarrierSight:
         seen = self.cable_in_spot([hit for hit in hits[:n] if hit[0] == cable], r, p)
         beam = hits[n:]
         return seen, sum(1 for hit in beam if hit[0] == cable) / len(beam)
+
+    def _may_cross(self, resting: RestingCable, r: np.ndarray, p: np.ndarray) -> bool:
+        """Whether a ray of B1 or B2 may meet the resting cable: its box lies within reach of
+        the rays, and in the TCP frame some segment's box overlaps a barrier's rays' box. Each
+        capsule lies in its segment's box widened by its radius (the rays' boxes are), so a
+        cable for which this is False is one no ray would hit: the ray test is left out, not
+        changed."""
+        gap = np.maximum(np.maximum(resting.lo - p, p - resting.hi), 0.0)
+        if float(gap @ gap) > self._reach_m * self._reach_m:
+            return False
+        local = (resting.line - p) @ r  # each point in the TCP frame: r.T (point - p)
+        a, b = local[:-1], local[1:]
+        lo = np.minimum(a, b)[:, None, :]
+        hi = np.maximum(a, b)[:, None, :]
+        return bool(((lo <= self._boxes_hi) & (hi >= self._boxes_lo)).all(axis=2).any())
 
     def cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
         """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
