@@ -541,6 +541,25 @@ def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
     assert seen >= 10 and skipped >= 20
 
 
+def test_a_cell_nothing_renders_has_placeholder_looks_and_the_same_physics():
+    # Without visuals (a trial without --report) no body's looks are drawn from its collision
+    # shapes (PyBullet tessellates each capsule into a hull for that); the cable hangs and is
+    # seen bit for bit as in the cell that can be rendered.
+    seen = {}
+    for visuals in (True, False):
+        with CellSim(CELL, seed=SEED, visuals=visuals) as s:
+            looks = s.client.getVisualShapeData(s.cable.body)
+            switches = scan(s, 0.2)
+            seen[visuals] = ({look[2] for look in looks}, s.cable.polyline(), switches, s.trace)
+    (drawn, line, switches, trace), (placeholder, line_p, switches_p, trace_p) = (
+        seen[True],
+        seen[False],
+    )
+    assert drawn == {pb.GEOM_CAPSULE} and placeholder == {pb.GEOM_BOX}
+    assert np.array_equal(line, line_p)
+    assert switches == switches_p and trace == trace_p
+
+
 def test_a_different_seed_draws_a_different_cable(sim):
     with CellSim(CELL, seed=SEED + 1) as other:
         assert other.fixture_mm != sim.fixture_mm

@@ -56,11 +56,17 @@ DEFAULT_ARM = ArmBuild()
 
 class Arm:
     """The robot multibody: links 0-5 turn with A1..A6, link 6 is the FLANGE (its z axis out of
-    the flange, as KUKA's FLANGE frame)."""
+    the flange, as KUKA's FLANGE frame). `visual` as the cable's (Cable)."""
 
     FLANGE = 6
 
-    def __init__(self, client: BulletClient, model: RobotModel, build: ArmBuild = DEFAULT_ARM):
+    def __init__(
+        self,
+        client: BulletClient,
+        model: RobotModel,
+        build: ArmBuild = DEFAULT_ARM,
+        visual: int = -1,
+    ):
         self.client = client
         self.model = model
         self.build = build
@@ -70,10 +76,11 @@ class Arm:
         self.body = client.createMultiBody(
             baseMass=0,
             baseCollisionShapeIndex=shapes[0],
+            baseVisualShapeIndex=visual,
             basePosition=[0, 0, 0],
             linkMasses=[build.link_mass_kg] * 7,
             linkCollisionShapeIndices=shapes[1:],
-            linkVisualShapeIndices=[-1] * 7,
+            linkVisualShapeIndices=[visual] * 7,
             linkPositions=origins,
             linkOrientations=[list(_UPRIGHT)] * 6 + [list(flange_turn)],
             linkInertialFramePositions=[[0, 0, 0]] * 7,

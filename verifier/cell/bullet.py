@@ -105,6 +105,14 @@ class BulletClient:
         self.id = None
 
 
+def placeholder_visual(client: BulletClient) -> int:
+    """A visual shape for the links of a cell that nothing renders (a point-sized box). A link
+    given none (-1) is drawn from its collision shapes, which PyBullet's renderer tessellates
+    into hulls when the body is created, capsules and cylinders included: 5 ms for the cable's
+    20 links, a third of building a cell, that only a rendered view needs."""
+    return client.createVisualShape(pb.GEOM_BOX, halfExtents=[1e-4] * 3)
+
+
 def bounds_corners(client: BulletClient, body: int, link: int) -> np.ndarray:
     """The eight corners (m, world) of the box in which the broadphase holds a link's shapes."""
     low, high = client.getAABB(body, link)

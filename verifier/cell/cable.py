@@ -58,7 +58,9 @@ class CableShape:
 
 
 class Cable:
-    """The cable multibody in a PyBullet client; `apply_bending` must run before every step."""
+    """The cable multibody in a PyBullet client; `apply_bending` must run before every step.
+    `visual`: the links' visual shape (-1: drawn from the capsules; bullet.placeholder_visual
+    where nothing renders the cell)."""
 
     def __init__(
         self,
@@ -69,6 +71,7 @@ class Cable:
         mass_per_length: float,
         bending_stiffness: float,
         model: CableModel = DEFAULT_MODEL,
+        visual: int = -1,
     ):
         self.client = client
         self.shape = shape
@@ -95,7 +98,7 @@ class Cable:
             basePosition=list(shape.fixture_m),
             linkMasses=[m] * n,
             linkCollisionShapeIndices=[collision] * n,
-            linkVisualShapeIndices=[-1] * n,
+            linkVisualShapeIndices=[visual] * n,
             linkPositions=[[0, 0, 0]] + [[0, 0, -seg]] * (n - 1),
             linkOrientations=[[0, 0, 0, 1]] + [list(bent)] * (n - 1),
             linkInertialFramePositions=[[0, 0, -seg / 2]] * n,

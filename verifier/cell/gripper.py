@@ -50,13 +50,18 @@ class GripperBuild:
 
 class Gripper:
     """The gantry with the gripper on it: links 0-2 slides x, y, z, 3-5 turns about z, y, x,
-    6 the TCP (palm and housing), 7 and 8 the jaws."""
+    6 the TCP (palm and housing), 7 and 8 the jaws. `visual` as the cable's (Cable)."""
 
     TCP = 6
     JAWS = (7, 8)
 
     def __init__(
-        self, client: BulletClient, cell: Cell, build: GripperBuild, start_rotation: np.ndarray
+        self,
+        client: BulletClient,
+        cell: Cell,
+        build: GripperBuild,
+        start_rotation: np.ndarray,
+        visual: int = -1,
     ):
         self.client = client
         self.build = build
@@ -90,7 +95,7 @@ class Gripper:
             basePosition=[0, 0, 0],
             linkMasses=[1.0] * 6 + [0.5, build.jaw_mass_kg, build.jaw_mass_kg],
             linkCollisionShapeIndices=dummy + [palm, jaw, jaw],
-            linkVisualShapeIndices=[-1] * 9,
+            linkVisualShapeIndices=[visual] * 9,
             linkPositions=[[0, 0, 0]] * 7
             + [[0, self.aperture_m / 2, 0], [0, -self.aperture_m / 2, 0]],
             linkOrientations=[[0, 0, 0, 1]] * 6 + [list(q0), [0, 0, 0, 1], list(flip)],

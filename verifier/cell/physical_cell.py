@@ -28,7 +28,7 @@ from krlgen.model.frames import Frame, abc_from_matrix
 from krlgen.model.robot import MODELS
 from verifier.cell.arm import DEFAULT_ARM, Arm, ArmBuild
 from verifier.cell.barriers import OneWayOptics, OneWaySwitching, ReflexOptics, ReflexSwitching
-from verifier.cell.bullet import BulletClient, bounds_corners, pb
+from verifier.cell.bullet import BulletClient, bounds_corners, pb, placeholder_visual
 from verifier.cell.cable import (
     CABLE_GROUP,
     GRAVITY_M_S2,
@@ -89,7 +89,10 @@ class CellSim:
 
     `gui=True` opens PyBullet's window (paced to real time) where `$DISPLAY` is set, and stays in
     DIRECT mode elsewhere (`self.gui` tells which). `with_cable=False` builds the cell without
-    a cable: the seed draws the same cell, the barriers see nothing, nothing can be held."""
+    a cable: the seed draws the same cell, the barriers see nothing, nothing can be held.
+    `visuals=False` builds a cell that nothing will render (a trial without `--report`): its
+    bodies get a placeholder for their looks (bullet.placeholder_visual), which costs nothing
+    to build; the physics and the barriers' rays are the same."""
 
     def __init__(
         self,
@@ -105,6 +108,7 @@ class CellSim:
         arm: ArmBuild = DEFAULT_ARM,
         gui: bool = False,
         with_cable: bool = True,
+        visuals: bool = True,
     ):
         from verifier.controller.kinematics import start_axes as cell_start_axes
 
@@ -146,6 +150,7 @@ class CellSim:
             frictionERP=physics.friction_erp,
         )
         heading = math.radians(self.bend_heading_deg) + math.radians(cell.robot.base.frame.a)
+        visual = -1 if visuals or self.gui else placeholder_visual(cid)
         self.cable: Cable | None = None
         if with_cable:
             self.cable = Cable(
@@ -156,10 +161,11 @@ class CellSim:
                 c.mass_per_length,
                 c.bending_stiffness,
                 cable_model,
+                visual,
             )
         beam = cid.createCollisionShape(pb.GEOM_BOX, halfExtents=[0.05, 0.2, 0.02])
         self.gallows = cid.createMultiBody(
-            0, beam, basePosition=list(fixture_world + [0, 0, 0.035])
+            0, beam, visual, basePosition=list(fixture_world + [0, 0, 0.035])
         )
         cid.setCollisionFilterGroupMask(self.gallows, -1, SOLID_GROUP, SOLID_GROUP | CABLE_GROUP)
         # The cable settles before the robot is built, as it is hung before the robot moves: the
@@ -167,9 +173,9 @@ class CellSim:
         # ~200 steps costs half as much without the arm's and the gantry's joints to solve.
         if self.cable is not None:
             settle(cid, self.cable, physics.dt_s)
-        self.arm = Arm(cid, self.model, arm)
+        self.arm = Arm(cid, self.model, arm, visual)
         self.arm.place(self.start_axes)
-        self.gripper = Gripper(cid, cell, gripper, self._r0)
+        self.gripper = Gripper(cid, cell, gripper, self._r0, visual)
         self._start_joints = self._joints(self.start_axes)
         self.gripper.place(self._start_joints)
         self.gripper.command(closing=False)

@@ -167,7 +167,14 @@ def trial(
         physical = fault.physical_cell(physical)
     with_cable = all(fault.with_cable for fault in faults)
     parameters = sim_parameters(physical, taught=cell)
-    with CellSim(physical, seed, gui=gui, with_cable=with_cable, **parameters) as sim:
+    with CellSim(
+        physical,
+        seed,
+        gui=gui,
+        with_cable=with_cable,
+        visuals=recorder is not None,  # only a report renders the cell
+        **parameters,
+    ) as sim:
         operation = cell.operation
         controller = Controller(
             tree,
