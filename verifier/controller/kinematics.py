@@ -110,7 +110,9 @@ def check_axis_limits(model: RobotModel, axes: Sequence[float]) -> None:
 
 def _forward(model: RobotModel, axes: Sequence[float]) -> tuple[Matrix, tuple[float, float, float]]:
     """The FLANGE frame in $WORLD as (rotation, position)."""
-    q1, q2, q3, q4, q5, q6 = axes
+    # numpy's scalars (the cell interpolates its axes as arrays) take twice as long as floats
+    # through this arithmetic, for the same results.
+    q1, q2, q3, q4, q5, q6 = axes.tolist() if isinstance(axes, np.ndarray) else axes
     q1 *= _RAD
     q2 *= _RAD
     q23 = q2 + q3 * _RAD
