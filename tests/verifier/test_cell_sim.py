@@ -509,7 +509,7 @@ def test_the_clearance_of_a_resting_cable_skips_only_bodies_beyond_its_range(sim
 
 def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
     # While the cable rests, the barriers ask in the TCP frame whether a ray may meet it
-    # (BarrierSight._may_cross) instead of asking Bullet's broadphase: over poses in front of,
+    # (BarrierSight.may_cross) instead of asking Bullet's broadphase: over poses in front of,
     # beside and around the cable, what they see must be what the broadphase's way gives, and
     # the near misses of the broadphase's boxes must mostly cost no ray test.
     sim.reset()
@@ -534,7 +534,8 @@ def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
             boxes = sim.sight.look(r, p)
             by_boxes = len(casts) - before
             before = len(casts)
-            assert sim.sight.look(r, p, resting) == boxes
+            (may_cross,) = sim.sight.may_cross(resting, r[None], p[None])
+            assert sim.sight.look(r, p, bool(may_cross)) == boxes
             skipped += by_boxes - (len(casts) - before)
             seen += boxes != (None, 0.0)
     sim.client.rayTestBatch = cast
@@ -598,11 +599,11 @@ def test_the_gripper_stands_at_the_axes_when_the_barriers_look(skip):
         looked = []
         sense = s._sense
 
-        def looking(r=None, p=None, resting=None):
+        def looking(r=None, p=None, may_cross=None):
             if p is None:
                 p = s.gripper.tcp()[1]
             looked.append((s.time_s, p * 1000))
-            sense(r, p, resting)
+            sense(r, p, may_cross)
 
         s._sense = looking
         worst_body = 0.0

@@ -475,12 +475,17 @@ class CellSim:
         dt = self.physics.dt_s
         t0 = self.time_s
         move = goal - start
-        for k in range(1, steps + 1):
-            at = start + move * (k / steps)
-            pose = self.tcp_world(at)
+        ats = [start + move * (k / steps) for k in range(1, steps + 1)]
+        poses = [self.tcp_world(at) for at in ats]
+        turns = np.array([pose[:3, :3] for pose in poses])
+        places = np.array([pose[:3, 3] for pose in poses]) * MM
+        # Which of the tick's poses may see the resting cable at all: one question for them all.
+        crossing = self.sight.may_cross(self._resting_cable(), turns, places).tolist()
+        for k, (r, p, may_cross) in enumerate(zip(turns, places, crossing, strict=True), 1):
             self.time_s = t0 + k * dt
-            self._sense(pose[:3, :3], pose[:3, 3] * MM, self._resting_cable())
-        if not np.array_equal(at, goal):  # the last step's axes are the goal's, but for rounding
+            self._sense(r, p, may_cross)
+        pose = poses[-1]
+        if not np.array_equal(ats[-1], goal):  # the goal's axes, but for rounding
             pose = self.tcp_world(goal)
         joints = self._joints_at(pose)
         self.gripper.place(joints, (joints - self._joints_now) / (steps * dt))
@@ -493,13 +498,13 @@ class CellSim:
         self,
         r: np.ndarray | None = None,
         p: np.ndarray | None = None,
-        resting: RestingCable | None = None,
+        may_cross: bool | None = None,
     ) -> None:
         """The barriers at the end of a physics step, the TCP turned by `r` at `p` (m, world;
-        by default where the gripper stands), the cable `resting` where it hangs still."""
+        by default where the gripper stands); `may_cross` as BarrierSight.look's."""
         if r is None:
             r, p = self.gripper.tcp()
-        seen, covered = self.sight.look(r, p, resting)
+        seen, covered = self.sight.look(r, p, may_cross)
         dt = self.physics.dt_s
         before = self._seen_before if self._seen_before is not None else seen
         light = self.sight.light

@@ -32,14 +32,14 @@ from verifier.cell.cable import CABLE_GROUP
 from verifier.cell.ideal_cell import IdealCell
 
 MM = 0.001
-# What the boxes that a resting cable is asked about (BarrierSight._may_cross) leave around the
+# What the boxes that a resting cable is asked about (BarrierSight.may_cross) leave around the
 # cable's surface (m): more than Bullet's ray test misses a capsule by.
 RESTING_MARGIN_M = 0.001
 
 
 class RestingCable:
     """The centre line (m, world: the fixture, every joint and the free end) of a cable that
-    hangs still, and its bounds, for BarrierSight.look while nothing moves it."""
+    hangs still, and its bounds, for BarrierSight.may_cross while nothing moves it."""
 
     def __init__(self, line: np.ndarray):
         self.line = line
@@ -131,24 +131,21 @@ class BarrierSight:
         self._reach_m = float(np.linalg.norm(ends, axis=1).max()) + widen
 
     def look(
-        self, r: np.ndarray, p: np.ndarray, resting: RestingCable | None = None
+        self, r: np.ndarray, p: np.ndarray, may_cross: bool | None = None
     ) -> tuple[tuple[float, float] | None, float]:
         """What the barriers see of the cable with the TCP at `p` turned by `r` (m, world): where
         the cable crosses B1's spot (`cable_in_spot`; None where no ray of B1 hits it) and the
-        share of B2's rays it blocks. The rays are cast only where the cable may lie on one:
-        for a cable that moves, where a link of it lies in a box around them (the box of their
-        ends in the TCP frame, turned with it and bounded along the world's axes): Bullet's ray
-        test looks only at the bodies whose bounding boxes a ray crosses, the boxes this asks
-        about first, at a fraction of the test's cost (the ends' own bounds, tighter, cost more
-        than they save). A cable that `resting` says hangs still is asked about in the TCP
-        frame instead (`_may_cross`), which also leaves out most of the boxes' near misses."""
+        share of B2's rays it blocks. The rays are cast only where the cable may lie on one.
+        For a cable that hangs still, `may_cross` says so (`may_cross` below, asked for a
+        tick's poses at once). For one that moves (None), Bullet's broadphase is asked whether a
+        link of it lies in a box around the rays (the box of their ends in the TCP frame, turned
+        with it and bounded along the world's axes): Bullet's ray test looks only at the bodies
+        whose bounding boxes a ray crosses, the boxes this asks about first, at a fraction of
+        the test's cost (the ends' own bounds, tighter, cost more than they save)."""
         cable = self.cable
-        if cable is None:
+        if cable is None or may_cross is False:
             return None, 0.0
-        if resting is not None:
-            if not self._may_cross(resting, r, p):
-                return None, 0.0
-        else:
+        if may_cross is None:
             centre = r @ self._rays_centre + p
             half = np.abs(r) @ self._rays_half
             near = self.client.getOverlappingObjects(
@@ -164,20 +161,21 @@ class BarrierSight:
         beam = hits[n:]
         return seen, sum(1 for hit in beam if hit[0] == cable) / len(beam)
 
-    def _may_cross(self, resting: RestingCable, r: np.ndarray, p: np.ndarray) -> bool:
-        """Whether a ray of B1 or B2 may meet the resting cable: its box lies within reach of
-        the rays, and in the TCP frame some segment's box overlaps a barrier's rays' box. Each
-        capsule lies in its segment's box widened by its radius (the rays' boxes are), so a
-        cable for which this is False is one no ray would hit: the ray test is left out, not
-        changed."""
+    def may_cross(self, resting: RestingCable, r: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """For each of the TCP's poses turned by `r[k]` at `p[k]` (m, world): whether a ray of B1
+        or B2 may meet the resting cable. It may where the cable's box lies within reach of the
+        rays and, in the TCP frame, some segment's box overlaps a barrier's rays' box. Each
+        capsule lies in its segment's box widened by its radius (the rays' boxes are), so where
+        this says no, no ray would hit: the ray test is left out, not changed. Asked for a
+        tick's poses at once: on arrays this small numpy's cost is per call, not per pose."""
         gap = np.maximum(np.maximum(resting.lo - p, p - resting.hi), 0.0)
-        if float(gap @ gap) > self._reach_m * self._reach_m:
-            return False
-        local = (resting.line - p) @ r  # each point in the TCP frame: r.T (point - p)
-        a, b = local[:-1], local[1:]
-        lo = np.minimum(a, b)[:, None, :]
-        hi = np.maximum(a, b)[:, None, :]
-        return bool(((lo <= self._boxes_hi) & (hi >= self._boxes_lo)).all(axis=2).any())
+        near = np.einsum("ki,ki->k", gap, gap) <= self._reach_m * self._reach_m
+        if not near.any():
+            return near
+        local = (resting.line - p[:, None, :]) @ r  # each point in each TCP frame: r.T (x - p)
+        a, b = local[:, :-1, None, :], local[:, 1:, None, :]
+        overlap = (np.minimum(a, b) <= self._boxes_hi) & (np.maximum(a, b) >= self._boxes_lo)
+        return near & overlap.all(axis=3).any(axis=(1, 2))
 
     def cable_in_spot(self, hits: list, r: np.ndarray, p: np.ndarray) -> tuple | None:
         """Where the cable crosses B1's spot, from the rays that hit it: (the offset of its axis
