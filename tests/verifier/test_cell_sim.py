@@ -561,6 +561,25 @@ def test_a_cell_nothing_renders_has_placeholder_looks_and_the_same_physics():
     assert switches == switches_p and trace == trace_p
 
 
+def test_reset_brings_back_the_cable_as_it_hung_after_the_robot_moved_it():
+    # The settled cell is saved only when the physics first steps (nothing moves the cable
+    # before that): a reset after the arm swept through the cable, after a grasp and after
+    # a reset puts it back bit for bit where it hung when the cell was built.
+    with CellSim(CELL, seed=SEED) as s:
+        built = s.cable.polyline()
+        s.reset()
+        assert np.array_equal(s.cable.polyline(), built)
+        x, y = s.cable_at(CELL.skill.start.z)
+        axes = path_axes(s, line((x + 280, y - 150), (x + 280, y + 150), 0.2))
+        for _ in range(2):
+            s.reset(axes[0])
+            drive(s, axes)
+            assert s.grasp().arm_touched
+            assert np.linalg.norm(s.cable.polyline() - built, axis=1).max() > 0.05
+            s.reset()
+            assert np.array_equal(s.cable.polyline(), built)
+
+
 def test_a_different_seed_draws_a_different_cable(sim):
     with CellSim(CELL, seed=SEED + 1) as other:
         assert other.fixture_mm != sim.fixture_mm

@@ -186,7 +186,10 @@ class CellSim:
             [bounds_corners(cid, self.gripper.body, link) for link in (Gripper.TCP, *Gripper.JAWS)]
         )
         self._reach_m = self.arm.reach_m((carried - flange[:3, 3]) @ flange[:3, :3])
-        self._settled = cid.saveState()
+        # The settled cell, for reset(): saved when the physics first steps (_stepped), since
+        # until then nothing has moved the cable, and saving costs 3 ms (a fifth of building
+        # the cell) that a trial which never steps before it ends does not need.
+        self._settled: int | None = None
         if self.gui:
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
 
@@ -223,7 +226,8 @@ class CellSim:
 
     def reset(self, axes: tuple[float, ...] | None = None, time_s: float = 0.0) -> None:
         """Back to the settled cell, the gripper open at `axes` (default: the start pose)."""
-        self.client.restoreState(self._settled)
+        if self._settled is not None:  # else nothing has stepped, and the cable hangs as built
+            self.client.restoreState(self._settled)
         joints = self._start_joints if axes is None else self._joints(axes)
         self.gripper.place(joints)
         self.gripper.command(closing=False)
@@ -459,8 +463,11 @@ class CellSim:
         return self._resting_line
 
     def _stepped(self) -> None:
-        """Say that the physics is stepped: the cable must hang still again before it rests,
-        and what was taken of it while it rested is forgotten."""
+        """Say that the physics is about to be stepped: the settled cell is saved the first
+        time (reset() comes back to it), the cable must hang still again before it rests, and
+        what was taken of it while it rested is forgotten."""
+        if self._settled is None:
+            self._settled = self.client.saveState()
         self._resting = False
         self._resting_box = None
         self._resting_line = None
