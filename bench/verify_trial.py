@@ -58,7 +58,7 @@ def replay(cell, log: CommandLog) -> list:
     """The physics of the logged trial alone: the cell built and settled, then stepped along the
     logged axes and valves, and the grasp judged (the jaws let come to rest, their force read
     over 40 ms: physics the verdict needs); the barriers' switchings."""
-    with CellSim(cell, SEED, **sim_parameters(cell)) as sim:
+    with CellSim(cell, SEED, visuals=False, once=True, **sim_parameters(cell)) as sim:
         t0, axes0, _, _ = log.ticks[0]
         sim.reset(axes0, t0)
         for time_s, axes, opening, closing in log.ticks:

@@ -578,6 +578,13 @@ def test_reset_brings_back_the_cable_as_it_hung_after_the_robot_moved_it():
             assert np.linalg.norm(s.cable.polyline() - built, axis=1).max() > 0.05
             s.reset()
             assert np.array_equal(s.cable.polyline(), built)
+    # A cell built for one trial saves nothing: reset before it steps, never after.
+    with CellSim(CELL, seed=SEED, once=True) as s:
+        s.reset(axes[0])
+        drive(s, axes)
+        assert s._settled is None
+        with pytest.raises(RuntimeError, match="one trial"):
+            s.reset()
 
 
 def test_a_different_seed_draws_a_different_cable(sim):

@@ -92,7 +92,10 @@ class CellSim:
     a cable: the seed draws the same cell, the barriers see nothing, nothing can be held.
     `visuals=False` builds a cell that nothing will render (a trial without `--report`): its
     bodies get a placeholder for their looks (bullet.placeholder_visual), which costs nothing
-    to build; the physics and the barriers' rays are the same."""
+    to build; the physics and the barriers' rays are the same. `once=True` builds a cell for one
+    trial: `reset` only until the physics first steps (attach's), after that it raises, and the
+    settled cell is never saved (saveState serialises every body: 3 ms, a fifth of building
+    the cell)."""
 
     def __init__(
         self,
@@ -109,6 +112,7 @@ class CellSim:
         gui: bool = False,
         with_cable: bool = True,
         visuals: bool = True,
+        once: bool = False,
     ):
         from verifier.controller.kinematics import start_axes as cell_start_axes
 
@@ -187,9 +191,10 @@ class CellSim:
         )
         self._reach_m = self.arm.reach_m((carried - flange[:3, 3]) @ flange[:3, :3])
         # The settled cell, for reset(): saved when the physics first steps (_stepped), since
-        # until then nothing has moved the cable, and saving costs 3 ms (a fifth of building
-        # the cell) that a trial which never steps before it ends does not need.
+        # until then nothing has moved the cable; never for a cell built `once`.
+        self._once = once
         self._settled: int | None = None
+        self._has_stepped = False
         if self.gui:
             cid.configureDebugVisualizer(pb.COV_ENABLE_RENDERING, 1)
 
@@ -226,7 +231,11 @@ class CellSim:
 
     def reset(self, axes: tuple[float, ...] | None = None, time_s: float = 0.0) -> None:
         """Back to the settled cell, the gripper open at `axes` (default: the start pose)."""
-        if self._settled is not None:  # else nothing has stepped, and the cable hangs as built
+        if self._has_stepped:  # else the cable hangs as it was built
+            if self._once:
+                raise RuntimeError(
+                    "a cell built for one trial (once=True) is reset only before it steps"
+                )
             self.client.restoreState(self._settled)
         joints = self._start_joints if axes is None else self._joints(axes)
         self.gripper.place(joints)
@@ -464,10 +473,11 @@ class CellSim:
 
     def _stepped(self) -> None:
         """Say that the physics is about to be stepped: the settled cell is saved the first
-        time (reset() comes back to it), the cable must hang still again before it rests, and
+        time (reset() comes back to it; not for a cell built `once`), the cable must hang still again before it rests, and
         what was taken of it while it rested is forgotten."""
-        if self._settled is None:
+        if not self._has_stepped and not self._once:
             self._settled = self.client.saveState()
+        self._has_stepped = True
         self._resting = False
         self._resting_box = None
         self._resting_line = None

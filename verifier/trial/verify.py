@@ -173,6 +173,7 @@ def trial(
         gui=gui,
         with_cable=with_cable,
         visuals=recorder is not None,  # only a report renders the cell
+        once=True,
         **parameters,
     ) as sim:
         operation = cell.operation
