@@ -473,8 +473,8 @@ class CellSim:
 
     def _stepped(self) -> None:
         """Say that the physics is about to be stepped: the settled cell is saved the first
-        time (reset() comes back to it; not for a cell built `once`), the cable must hang still again before it rests, and
-        what was taken of it while it rested is forgotten."""
+        time (reset() comes back to it; not for a cell built `once`), the cable must hang still
+        again before it rests, and what was taken of it while it rested is forgotten."""
         if not self._has_stepped and not self._once:
             self._settled = self.client.saveState()
         self._has_stepped = True
