@@ -191,6 +191,23 @@ def opened_journal(folder: Path, study, resume: bool, total: int) -> tuple:
     return resumed.journal, resumed.finished
 
 
+@contextmanager
+def _interrupts_held():
+    """Ctrl-C and SIGTERM wait until the block is done (where the platform can block signals):
+    their handlers run as it ends."""
+    import signal
+
+    held = {signal.SIGINT, signal.SIGTERM}
+    if not hasattr(signal, "pthread_sigmask"):
+        yield
+        return
+    before = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, before)
+
+
 def interrupted(exc: BaseException, done: int, total: int, journal) -> NoReturn:
     """Ctrl-C or SIGTERM ended the sweep: say how far it got and how to finish it; exit 130 or
     143 (128 + the signal), as a shell reports a process its signal ended."""
@@ -324,9 +341,13 @@ def verify_sweep(
         arrived = [len(finished)]
 
         def keep(result) -> None:
-            if journal is not None:
-                journal.append(result)
-            arrived[0] += 1
+            # The journal's line and the count the interrupt message reports go together: a
+            # Ctrl-C between the two (just as a trial's line appears, when someone watching the
+            # journal reacts) said one trial fewer than the journal holds.
+            with _interrupts_held():
+                if journal is not None:
+                    journal.append(result)
+                arrived[0] += 1
 
         try:
             sweep(

@@ -190,6 +190,46 @@ def _sigint_as_in_a_terminal() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
+def test_ctrl_c_right_after_a_trial_is_journaled_counts_it(tree, tmp_path, run_cli, monkeypatch):
+    # Ctrl-C that arrives just after a trial's line is written (the moment someone watching the
+    # journal reacts to) must not make the message count one trial fewer than the journal holds:
+    # the journal's line and the count go together.
+    from verifier.experiments.journal import Journal
+
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    written = Journal.append
+
+    def then_ctrl_c(journal, result):
+        written(journal, result)
+        if result.trial == 1:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(Journal, "append", then_ctrl_c)
+    report = tmp_path / "study"
+    try:
+        result = run_cli(
+            "verify",
+            tree,
+            "--trials",
+            "4",
+            "--seed",
+            "8",
+            "--jobs",
+            "1",
+            "--report",
+            report,
+            catch_exceptions=True,
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert exit_code_of(result) == 128 + signal.SIGINT
+    done = len(journal_lines(report)) - 1
+    assert done == 2
+    assert result.stderr.splitlines()[-1].startswith(
+        f"krlgen verify: interrupted after {done} of 4 trials;"
+    )
+
+
 @pytest.mark.slow
 def test_a_study_interrupted_by_ctrl_c_is_finished_by_resume(tree, tmp_path, run_cli, monkeypatch):
     report = tmp_path / "study"
