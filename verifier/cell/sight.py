@@ -122,7 +122,7 @@ class BarrierSight:
         ends = self._ray_ends  # their box in the TCP frame, turned with it: the box asked about
         self._rays_centre = (ends.max(axis=0) + ends.min(axis=0)) / 2
         self._rays_half = (ends.max(axis=0) - ends.min(axis=0)) / 2 + 1e-6
-        # For a cable that rests (look's `resting`): each barrier's rays' box in the TCP frame,
+        # For a cable that rests (may_cross): each barrier's rays' box in the TCP frame,
         # widened by the cable's radius and a millimetre, and how far from the TCP any ray ends.
         widen = self._cable_radius_m + RESTING_MARGIN_M
         groups = (np.vstack([ends[:n_b1], ends[m : m + n_b1]]), np.vstack([beam_from, beam_to]))
@@ -136,12 +136,13 @@ class BarrierSight:
         """What the barriers see of the cable with the TCP at `p` turned by `r` (m, world): where
         the cable crosses B1's spot (`cable_in_spot`; None where no ray of B1 hits it) and the
         share of B2's rays it blocks. The rays are cast only where the cable may lie on one.
-        For a cable that hangs still, `may_cross` says so (`may_cross` below, asked for a
-        tick's poses at once). For one that moves (None), Bullet's broadphase is asked whether a
-        link of it lies in a box around the rays (the box of their ends in the TCP frame, turned
-        with it and bounded along the world's axes): Bullet's ray test looks only at the bodies
-        whose bounding boxes a ray crosses, the boxes this asks about first, at a fraction of
-        the test's cost (the ends' own bounds, tighter, cost more than they save)."""
+        For a cable that hangs still, `may_cross` is what `may_cross` (below) answered for this
+        pose, asked for a tick's poses at once. For one that moves (None), Bullet's broadphase
+        is asked whether a link of it lies in a box around the rays (the box of their ends in
+        the TCP frame, turned with it and bounded along the world's axes): Bullet's ray test
+        looks only at the bodies whose bounding boxes a ray crosses, the boxes this asks about
+        first, at a fraction of the test's cost (the ends' own bounds, tighter, cost more than
+        they save)."""
         cable = self.cable
         if cable is None or may_cross is False:
             return None, 0.0
