@@ -507,7 +507,7 @@ def test_the_clearance_of_a_resting_cable_skips_only_bodies_beyond_its_range(sim
         assert sim._clearance(within) == min(within, full)
 
 
-def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
+def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim, monkeypatch):
     # While the cable rests, the barriers ask in the TCP frame whether a ray may meet it
     # (BarrierSight.may_cross) instead of asking Bullet's broadphase: over poses in front of,
     # beside and around the cable, what they see must be what the broadphase's way gives, and
@@ -523,7 +523,7 @@ def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
         casts.append(1)
         return cast(*args, **kwargs)
 
-    sim.client.rayTestBatch = counted
+    monkeypatch.setattr(sim.client, "rayTestBatch", counted)
     x, y = sim.cable_at(CELL.skill.start.z)
     seen = skipped = 0
     for xi in (-250.0, -100.0, -40.0, 0.0):
@@ -538,7 +538,6 @@ def test_the_barriers_see_a_resting_cable_as_bullets_boxes_let_them(sim):
             assert sim.sight.look(r, p, bool(may_cross)) == boxes
             skipped += by_boxes - (len(casts) - before)
             seen += boxes != (None, 0.0)
-    sim.client.rayTestBatch = cast
     assert seen >= 10 and skipped >= 20
 
 
