@@ -244,7 +244,6 @@ class CellSim:
         self.time_s = time_s
         self._axes = None if axes is None else tuple(axes)
         self._resting = False  # the physics not stepped while the cable rests (_cable_rests)
-        self._resting_box: list | None = None  # around the resting cable (_near_resting_cable)
         self._resting_line: RestingCable | None = None  # its centre line (_resting_cable)
         self._rest_budget_m = 0.0
         self._robot_near = False  # the last clearance found the robot within CLEARANCE_RANGE_M
@@ -452,16 +451,12 @@ class CellSim:
         link's bounding box in the broadphase (which holds the link, and moves with it when it
         is placed) overlaps the cable's box widened by that range. A body outside is farther
         than the range from every point of the cable, which getClosestPoints would answer with
-        nothing, at about seven times the cost of this question. The cable's box is taken once while
-        it rests (it does not move until it is stepped)."""
-        if self._resting_box is None:
-            line = self._resting_cable().line
-            around = self.cable.radius_m + self.CLEARANCE_RANGE_M + 1e-6
-            self._resting_box = [
-                (line.min(axis=0) - around).tolist(),
-                (line.max(axis=0) + around).tolist(),
-            ]
-        near = self.client.getOverlappingObjects(*self._resting_box) or ()
+        nothing, at about seven times the cost of this question. The cable's bounds are taken
+        once while it rests (`_resting_cable`: it does not move until it is stepped)."""
+        resting = self._resting_cable()
+        around = self.cable.radius_m + self.CLEARANCE_RANGE_M + 1e-6
+        low, high = (resting.lo - around).tolist(), (resting.hi + around).tolist()
+        near = self.client.getOverlappingObjects(low, high) or ()
         found = {item[0] for item in near}
         return [body for body in bodies if body in found]
 
@@ -479,7 +474,6 @@ class CellSim:
             self._settled = self.client.saveState()
         self._has_stepped = True
         self._resting = False
-        self._resting_box = None
         self._resting_line = None
 
     def _follow_resting(

@@ -128,7 +128,7 @@ class BarrierSight:
         groups = (np.vstack([ends[:n_b1], ends[m : m + n_b1]]), np.vstack([beam_from, beam_to]))
         self._boxes_lo = np.array([g.min(axis=0) for g in groups]) - widen
         self._boxes_hi = np.array([g.max(axis=0) for g in groups]) + widen
-        self._reach_m = float(np.linalg.norm(ends, axis=1).max()) + widen
+        self._rays_reach_m = float(np.linalg.norm(ends, axis=1).max()) + widen
 
     def look(
         self, r: np.ndarray, p: np.ndarray, may_cross: bool | None = None
@@ -170,7 +170,7 @@ class BarrierSight:
         this says no, no ray would hit: the ray test is left out, not changed. Asked for a
         tick's poses at once: on arrays this small numpy's cost is per call, not per pose."""
         gap = np.maximum(np.maximum(resting.lo - p, p - resting.hi), 0.0)
-        near = np.einsum("ki,ki->k", gap, gap) <= self._reach_m * self._reach_m
+        near = np.einsum("ki,ki->k", gap, gap) <= self._rays_reach_m**2
         if not near.any():
             return near
         local = (resting.line - p[:, None, :]) @ r  # each point in each TCP frame: r.T (x - p)
