@@ -8,7 +8,6 @@ line ends in test_source_bytes.py.
 from __future__ import annotations
 
 import dataclasses
-import time
 from pathlib import Path
 
 import pytest
@@ -650,16 +649,16 @@ def test_every_sample_cell_renders_files_that_parse(tmp_path):
             assert module.datalist.name == "PICK_DLO" and module.datalist.is_public
 
 
-def test_generated_program_parses_fast():
-    from verifier.krl.parser import decode_source, krl_parser
+def test_generated_programs_take_the_fast_parser():
+    # What makes `check` and every trial's start fast (bench/parse_speed.py measures it): the
+    # generated files never fall back to the LALR grammar. A wall-clock bound here depended on
+    # how busy the machine was.
+    from verifier.krl import fast_parser
+    from verifier.krl.parser import decode_source, normalise_source
 
-    krl_parser()
-    data = next(d for n, d in _generated_files().items() if n.endswith("PICK_DLO.src"))
-    text = decode_source(data)
-    parse_text(text, "PICK_DLO.src")  # the lexer builds its per-state scanners once
-    start = time.perf_counter()
-    parse_text(text, "PICK_DLO.src")
-    assert time.perf_counter() - start < 0.5
+    for name, data in _generated_files().items():
+        source = normalise_source(decode_source(data))
+        assert fast_parser.parse(source) is not None, f"{name} falls back to the grammar"
 
 
 @pytest.mark.parametrize(

@@ -192,14 +192,13 @@ def test_every_fault_on_the_cluster_is_judged_as_here(tree, cluster, run_cli):
 
 
 def test_an_address_where_no_scheduler_answers_is_one_line_and_exit_2(tree, run_cli):
-    started = time.monotonic()
     result = run_cli(
         "verify", tree, "--trials", "2", "--scheduler", "tcp://127.0.0.1:1", catch_exceptions=True
     )
     assert exit_code_of(result) == 2
-    assert time.monotonic() - started < 10
     (line,) = result.stderr.splitlines()
-    assert line.startswith("krlgen verify: --scheduler: cannot reach tcp://127.0.0.1:1: ")
+    # The network's own reason, at once: no client waited for a scheduler that is not there.
+    assert line == "krlgen verify: --scheduler: cannot reach tcp://127.0.0.1:1: Connection refused"
     assert result.stdout == ""
 
 

@@ -10,12 +10,11 @@ import os
 import shutil
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import pytest
 
-from support.cli import KRLGEN, built_sample, exit_code_of
+from support.cli import HeldCommand, built_sample, exit_code_of
 
 
 @pytest.fixture(scope="module")
@@ -184,12 +183,6 @@ def test_resume_outside_a_sweep_with_a_report_is_a_usage_error(tree, tmp_path, r
     assert not (tmp_path / "R").exists()
 
 
-def _sigint_as_in_a_terminal() -> None:
-    # A process started in the background by a shell inherits SIGINT ignored; the command in a
-    # terminal has it as Python sets it, a KeyboardInterrupt.
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def test_ctrl_c_right_after_a_trial_is_journaled_counts_it(tree, tmp_path, run_cli, monkeypatch):
     # Ctrl-C that arrives just after a trial's line is written (the moment someone watching the
     # journal reacts to) must not make the message count one trial fewer than the journal holds:
@@ -234,30 +227,20 @@ def test_ctrl_c_right_after_a_trial_is_journaled_counts_it(tree, tmp_path, run_c
 def test_a_study_interrupted_by_ctrl_c_is_finished_by_resume(tree, tmp_path, run_cli, monkeypatch):
     report = tmp_path / "study"
     study = [tree, "--trials", "16", "--seed", "8", "--json"]
-    process = subprocess.Popen(
-        [str(KRLGEN), "verify", *map(str, study), "--jobs", "2", "--report", str(report)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,  # Ctrl-C reaches the process group: the command, its workers
-        preexec_fn=_sigint_as_in_a_terminal,  # noqa: PLW1509 - it only sets a signal
-    )
-    try:
-        deadline = time.monotonic() + 60
-        journal = report / "trials.jsonl"
-        while time.monotonic() < deadline:
-            if journal.exists() and journal.read_bytes().count(b"\n") >= 4:  # 3 trials done
-                break
-            time.sleep(0.02)
-        os.killpg(process.pid, signal.SIGINT)
-        stdout, stderr = process.communicate(timeout=30)
-    finally:
-        process.kill()
+    # Held once 3 trials are journaled (tests/support/held.py), so the Ctrl-C cannot come after
+    # the sweep has finished, however fast the trials run.
+    command = ["verify", *study, "--jobs", "2", "--report", report]
+    pipes = {"stdout": subprocess.PIPE, "stderr": subprocess.PIPE, "text": True}
+    with HeldCommand("journaled:3", *command, **pipes) as held:
+        held.wait_held()
+        os.killpg(held.pid, signal.SIGINT)  # the process group: the command, its workers
+        stdout, stderr = held.process.communicate(timeout=30)
+    process, journal = held.process, report / "trials.jsonl"
     assert process.returncode == 128 + signal.SIGINT, stderr
     done = len(journal_lines(report)) - 1
-    assert 3 <= done < 16
+    assert done == 3
     assert stderr.splitlines()[-1] == (
-        f"krlgen verify: interrupted after {done} of 16 trials; they are in {journal}: the same "
+        f"krlgen verify: interrupted after 3 of 16 trials; they are in {journal}: the same "
         f"command with --resume runs the other {16 - done}"
     )
     assert stdout == "" and "Traceback" not in stderr
