@@ -79,6 +79,7 @@ class Controller:
         mode: str = "AUT",
         override: int = 100,
         operator_stops: tuple[tuple[float, float], ...] = (),
+        override_changes: tuple[tuple[float, int], ...] = (),
         position_reading: str = "program",
     ):
         if mode not in OPERATING_MODES:
@@ -123,6 +124,12 @@ class Controller:
         # stopped the robot brakes on its path and the program holds (docs/model-assumptions.md).
         self.operator_stops = tuple(sorted(operator_stops))
         self.operator_stopped = False
+        # The operator's override keys: (at, percent), $OV_PRO set to percent at that time, as
+        # the pendant's keys set it while the program runs (the path clock ramps to it).
+        for at, percent in override_changes:
+            if not 0 <= percent <= 100:
+                raise ValueError(f"override {percent} at {at:g} s: 0..100 %")
+        self.override_changes = tuple(sorted(override_changes))
 
     # ------------------------------------------------------------------ I/O, for the cell
 
@@ -484,12 +491,19 @@ class Controller:
         return self.messages_sent
 
     def _operator(self, now: float) -> None:
-        """The operator's stop or start due at `now`, logged as an event."""
+        """The operator's stop or start and override changes due at `now`, logged as events."""
         stopped = any(at <= now + 1e-9 < until for at, until in self.operator_stops)
         if stopped != self.operator_stopped:
             self.operator_stopped = stopped
             kind = "operator_stop" if stopped else "operator_start"
             self.events.append({"t": round(now, 6), "kind": kind})
+        while self.override_changes and self.override_changes[0][0] <= now + 1e-9:
+            (_, percent), self.override_changes = (
+                self.override_changes[0],
+                self.override_changes[1:],
+            )
+            self.system.variables["$OV_PRO"].value = int(percent)
+            self.events.append({"t": round(now, 6), "kind": "override", "percent": int(percent)})
 
     def _collect_motion_events(self) -> None:
         for time_s, kind, block in self.main_run.events:

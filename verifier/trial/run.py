@@ -2,8 +2,9 @@
 
 A stimulus file is a YAML list of `{at: SECONDS, input: N, value: true|false}` and of the
 operator's `{at: SECONDS, operator: stop|start}` (a stop holds the program until the next start,
-or to the end). The report is the
-JSON object of docs/commands.md (status, error, time_s, globals, events, trace) or its human form.
+or to the end) and `{at: SECONDS, override: PERCENT}` (the override keys: $OV_PRO from then on).
+The report is the JSON object of docs/commands.md (status, error, time_s, globals, events,
+trace) or its human form.
 """
 
 from __future__ import annotations
@@ -32,6 +33,12 @@ class OperatorEvent:
     stop: bool  # True: the operator stops the program; False: starts it again
 
 
+@dataclass(frozen=True)
+class OverrideChange:
+    at_s: float
+    percent: int  # $OV_PRO from at_s on
+
+
 def operator_stops(events: list[OperatorEvent]) -> tuple[tuple[float, float], ...]:
     """The (stop, start) pairs of a stimulus file's operator events, in time order; a stop
     without a later start holds to the end of the run."""
@@ -47,9 +54,9 @@ def operator_stops(events: list[OperatorEvent]) -> tuple[tuple[float, float], ..
     return tuple(stops)
 
 
-def load_stimulus(path: Path) -> list[Stimulus | OperatorEvent]:
-    """The input changes and operator events of a stimulus file; InputError with file and line
-    for a bad entry."""
+def load_stimulus(path: Path) -> list[Stimulus | OperatorEvent | OverrideChange]:
+    """The input changes, operator events and override changes of a stimulus file; InputError
+    with file and line for a bad entry."""
     name = str(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -60,19 +67,30 @@ def load_stimulus(path: Path) -> list[Stimulus | OperatorEvent]:
         return []
     if not isinstance(data, list):
         raise InputError(
-            [Finding(name, 1, 1, "must be a list of {at, input, value} or {at, operator} entries")]
+            [
+                Finding(
+                    name,
+                    1,
+                    1,
+                    "must be a list of {at, input, value}, {at, operator} or {at, override} "
+                    "entries",
+                )
+            ]
         )
     out = []
     for n, entry in enumerate(data):
         where = line_of(lines, (n,))
-        operator = isinstance(entry, dict) and set(entry) == {"at", "operator"}
-        if not isinstance(entry, dict) or (set(entry) != {"at", "input", "value"} and not operator):
+        keys = set(entry) if isinstance(entry, dict) else None
+        operator = keys == {"at", "operator"}
+        override = keys == {"at", "override"}
+        if keys != {"at", "input", "value"} and not operator and not override:
             raise InputError(
                 [
                     Finding(
                         name,
                         *where,
-                        "each entry needs exactly the keys at, input, value (or at, operator)",
+                        "each entry needs exactly the keys at, input, value (or at, operator; "
+                        "or at, override)",
                         f"[{n}]",
                     )
                 ]
@@ -102,6 +120,21 @@ def load_stimulus(path: Path) -> list[Stimulus | OperatorEvent]:
                     ]
                 )
             out.append(OperatorEvent(float(at), entry["operator"] == "stop"))
+            continue
+        if override:
+            percent = entry["override"]
+            if isinstance(percent, bool) or not isinstance(percent, int) or not 0 <= percent <= 100:
+                raise InputError(
+                    [
+                        Finding(
+                            name,
+                            *line_of(lines, (n, "override")),
+                            f"must be a whole percentage 0..100, got {_short(percent)}",
+                            f"[{n}].override",
+                        )
+                    ]
+                )
+            out.append(OverrideChange(float(at), percent))
             continue
         index, value = entry["input"], entry["value"]
         if isinstance(index, bool) or not isinstance(index, int) or index < 1:
@@ -184,7 +217,7 @@ def run_program(
 ) -> tuple[Controller, RunResult]:
     """Run the main routine of `program` with the other files of its folder loaded; with a
     cell, from its start pose and with its barriers seeing the ideal cable (verifier.cell.ideal_cell).
-    `operation`: the Controller's mode, override and operator_stops."""
+    `operation`: the Controller's mode, override, operator_stops and override_changes."""
     from verifier.cell.ideal_cell import IdealCell
 
     folder = [
@@ -200,6 +233,8 @@ def run_program(
     operation = dict(operation or {})
     from_file = operator_stops([s for s in stimulus if isinstance(s, OperatorEvent)])
     operation["operator_stops"] = (*operation.get("operator_stops", ()), *from_file)
+    keys = tuple((s.at_s, s.percent) for s in stimulus if isinstance(s, OverrideChange))
+    operation["override_changes"] = (*operation.get("override_changes", ()), *keys)
     controller = Controller(tree, profile=profile, axes=axes, trace=trace, **operation)
     if cell is not None:
         controller.tick_hooks.append(IdealCell(cell))
