@@ -95,6 +95,14 @@ from verifier.controller.values import KrlRuntimeError
     help="Run the tree as it is brought into service: T1 at 10 % and at 100 %, then AUT, each "
     "with an operator stop at a seeded moment; one line per stage.",
 )
+@click.option(
+    "--scenario",
+    "scenario_file",
+    type=click.Path(),
+    metavar="FILE",
+    help="Replay the trial a scenario file gives (a counterexample `krlgen falsify` wrote, or "
+    "one written by hand: docs/properties.md), with its seed, cable and operator.",
+)
 def command(
     krc: str,
     cell_file: str | None,
@@ -116,6 +124,7 @@ def command(
     override: int | None,
     stops: tuple[tuple[float, float], ...],
     commissioning: bool,
+    scenario_file: str | None,
 ) -> None:
     """Run what `krlgen build` wrote against the simulated cell and judge the pick (one trial, or
     a Monte Carlo sweep with --trials, or every fault once with --faults all)."""
@@ -148,6 +157,23 @@ def command(
                 "krlgen verify: --resume needs --report DIR: the sweep's journal is "
                 "DIR/trials.jsonl"
             )
+    scenario = None
+    if scenario_file is not None:
+        if swept or every_fault or commissioning or operation or fault_names is not None:
+            fail(
+                "krlgen verify: --scenario replays one trial as the file gives it: not with "
+                "--trials, --vary, --trial, --model-uncertainty, --fault(s), --commissioning, "
+                "--mode, --override or --stop"
+            )
+        if click.get_current_context().get_parameter_source("seed").name == "COMMANDLINE":
+            fail("krlgen verify: --scenario replays the file's seed: not with --seed")
+        from verifier.trial.scenario import load_scenario
+
+        try:
+            scenario = load_scenario(Path(scenario_file))
+        except InputError as exc:
+            bad_input(exc, "krlgen verify: nothing verified")
+        seed = scenario.seed
     if commissioning:
         if swept or every_fault or fault_names is not None or gui or operation:
             fail(
@@ -207,7 +233,14 @@ def command(
         if gui and not os.environ.get("DISPLAY"):
             fail("krlgen verify: --gui needs a display ($DISPLAY is not set)")
         verdict = trial(
-            cell, folder, seed, gui=gui, recorder=recorder, coverage=coverage, faults=injected
+            cell,
+            folder,
+            seed,
+            gui=gui,
+            recorder=recorder,
+            coverage=coverage,
+            faults=injected,
+            scenario=scenario,
         )
     except InputError as exc:
         bad_input(exc, "krlgen verify: nothing verified")
@@ -223,7 +256,8 @@ def command(
     measured = program_coverage(folder, [verdict]) if coverage else None
     lines = coverage_lines(measured, as_json) if coverage else None
     # With faults injected, passing means ending with a result the faults demand, not picking.
-    passed = verdict.outcome == "S" and verdict.agrees
+    # Passing is picking, the program saying so, and every safety property held.
+    passed = verdict.outcome == "S" and verdict.agrees and all(p.held for p in verdict.properties)
     if injected:
         passed, why = judge(injected, verdict, cell)
     if as_json:

@@ -384,6 +384,81 @@ class Operation(Section):
     stops: list[OperatorStop] = Field(default_factory=list)
 
 
+# The default work window's margin around the region the skill moves in (Cell.window_box).
+WINDOW_MARGIN_MM = 50.0
+
+
+def _range(kind, **limits):
+    """A [low, high] pair of quantities of `kind` (units as every key's), low <= high."""
+    return Annotated[list[quantity(kind, **limits)], Field(min_length=2, max_length=2)]
+
+
+class WorkWindow(Section):
+    """The box in $BASE the TCP must stay inside (the safety property work_window of `krlgen
+    verify` and `krlgen falsify`): each axis as [low, high] in mm."""
+
+    x: _range(LENGTH, ge=-10000, le=10000)
+    y: _range(LENGTH, ge=-10000, le=10000)
+    z: _range(LENGTH, ge=-10000, le=10000)
+
+
+class EnvelopeObject(Section):
+    """Something other than the cable form that may hang at the fixture (another cable form, a
+    bundle thicker than the aperture): its diameter range and its surface."""
+
+    name: str = "another object"
+    diameter: _range(LENGTH, gt=0, le=200)
+    surface: Literal["black_tape", "white_pvc", "coloured_bundle"] = "black_tape"
+
+
+class StartTolerance(Section):
+    """How far the robot may stand from the taught start pose when the skill is called (+/-)."""
+
+    x: quantity(LENGTH, ge=0, le=500) = 0.0
+    y: quantity(LENGTH, ge=0, le=500) = 0.0
+    z: quantity(LENGTH, ge=0, le=500) = 0.0
+    a: quantity(ANGLE, ge=0, le=45) = 0.0
+
+
+AUTOMATIC_MODES = ("T1", "T2", "AUT")  # EX is driven by a host, not by an operator's pendant
+
+
+class OperatorEnvelope(Section):
+    """What the operator may do while the skill runs: the modes, the override at the start and
+    its changes (the override keys, at any moment), stops and starts (the STOP key, the enabling
+    switch let go)."""
+
+    modes: Annotated[list[Literal[AUTOMATIC_MODES]], Field(min_length=1)] = list(  # type: ignore[valid-type]
+        AUTOMATIC_MODES
+    )
+    override: Annotated[
+        list[Annotated[int, Field(ge=1, le=100)]], Field(min_length=2, max_length=2)
+    ] = [1, 100]
+    override_changes: Annotated[int, Field(ge=0, le=5)] = 1
+    # What a change may set (default: the override's range): a commissioning at 10..30 % whose
+    # operator may turn it up to 100 % at any moment.
+    change_to: (
+        Annotated[list[Annotated[int, Field(ge=1, le=100)]], Field(min_length=2, max_length=2)]
+        | None
+    ) = None
+    stops: Annotated[int, Field(ge=0, le=5)] = 1
+    stop_duration: _range(TIME, gt=0, le=60) = [0.2, 2.0]
+
+
+class Envelope(Section):
+    """What may differ in the real cell from the nominal one, for `krlgen falsify` (the plug's
+    window is gallows.fixture_tolerance). Every key optional; the defaults follow from the cell
+    (Cell.envelope_* properties)."""
+
+    cable_diameter: _range(LENGTH, gt=0, le=200) = None  # default: [diameter, diameter]
+    bend: _range(ANGLE, ge=0, le=180) = None  # default: rest_bend +/- bend_uncertainty
+    objects: list[EnvelopeObject] = Field(default_factory=list)
+    start_tolerance: StartTolerance = StartTolerance()
+    v_scan: _range(SPEED, gt=0, le=100) = None  # the calls' V_S; default up to V_PATH_MAX
+    v_feed: _range(SPEED, gt=0, le=100) = None  # the calls' V_F; default up to V_FEED_MAX
+    operator: OperatorEnvelope = OperatorEnvelope()
+
+
 class Faults(Section):
     """The faults a plain `krlgen verify` injects, and the parameters of each (verifier only)."""
 
@@ -410,6 +485,8 @@ class Cell(Section):
     simulation: Simulation = Simulation()
     operation: Operation = Operation()
     faults: Faults = Faults()
+    work_window: WorkWindow | None = None  # default: Cell.window_box
+    envelope: Envelope = Envelope()
 
     @property
     def d_max(self) -> float:
@@ -490,6 +567,29 @@ class Cell(Section):
         """The diameter of the cable of fault cable_too_thick (mm): by default 1.5 x the aperture."""
         diameter = self.faults.cable_too_thick.diameter
         return diameter if diameter is not None else 1.5 * self.gripper.aperture
+
+    @property
+    def window_box(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The work window's low and high corners in $BASE (mm): the cell file's, or the box the
+        skill is made to move in from the taught start pose, WINDOW_MARGIN_MM around it: along
+        eta the scan and a cable measured past its end, along xi up to the plug's window (the
+        TCP ends at the cable), its height within WINDOW_MARGIN_MM."""
+        w = self.work_window
+        if w is not None:
+            return (w.x[0], w.y[0], w.z[0]), (w.x[1], w.y[1], w.z[1])
+        s, f, tol = self.skill.start, self.gallows.fixture, self.gallows.fixture_tolerance
+        eta, xi = self.eta, self.xi
+        reach = _dot((f.x - s.x, f.y - s.y, 0.0), xi) + abs(tol.x * xi[0]) + abs(tol.y * xi[1])
+        m = WINDOW_MARGIN_MM
+        along = (-m, self.skill.max_scan_length + self.end_run + m)
+        across = (-m, max(reach, 0.0) + m)
+        corners = [
+            (s.x + a * eta[0] + b * xi[0], s.y + a * eta[1] + b * xi[1])
+            for a in along
+            for b in across
+        ]
+        xs, ys = [c[0] for c in corners], [c[1] for c in corners]
+        return (min(xs), min(ys), s.z - m), (max(xs), max(ys), s.z + m)
 
     @property
     def eta(self) -> tuple[float, float, float]:

@@ -42,7 +42,7 @@ from verifier.cell.gripper import Gripper, GripperBuild
 from verifier.cell.sight import BarrierSight, RestingCable
 from verifier.controller.kinematics import flange_pose
 
-__all__ = ["ArmBuild", "CellSim", "GraspState", "GripperBuild", "Physics"]
+__all__ = ["ArmBuild", "CellSim", "GraspState", "GripperBuild", "Physics", "Placement"]
 
 MM = 0.001
 
@@ -74,6 +74,17 @@ class GraspState:
     palm_touched: bool  # the cable reached the palm or the housing
     jaw_touch_force_n: float = 0.0  # the largest normal force of a jaw's touch while open
     arm_touched: bool = False  # the robot arm (not the gripper) struck the cable
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where the cable hangs and how it is bent, given rather than drawn by the seed (a
+    falsifier's trial, a scenario file: verifier.trial.scenario); None leaves a value to the
+    seed's draw."""
+
+    fixture_mm: tuple[float, float, float] | None = None  # the plug, in $BASE
+    bend_deg: float | None = None  # the plastic bend along the whole cable
+    bend_heading_deg: float | None = None  # the plane of the bend about the vertical, from x
 
 
 DEFAULT_CABLE = CableModel()
@@ -113,6 +124,7 @@ class CellSim:
         with_cable: bool = True,
         visuals: bool = True,
         once: bool = False,
+        placement: Placement | None = None,
     ):
         from verifier.controller.kinematics import start_axes as cell_start_axes
 
@@ -126,6 +138,7 @@ class CellSim:
         self._tool = _matrix(cell.robot.tool.frame)
         self.start_axes = tuple(start_axes or cell_start_axes(cell))
         self._r0 = self.tcp_world(self.start_axes)[:3, :3]
+        c = cell.cable
         rng = np.random.default_rng(seed)
         fixture, tol = cell.gallows.fixture, cell.gallows.fixture_tolerance
         drawn = np.array([fixture.x, fixture.y, fixture.z]) + rng.uniform(-1, 1, 3) * [
@@ -133,9 +146,15 @@ class CellSim:
             tol.y,
             tol.z,
         ]
-        c = cell.cable
         self.bend_deg = max(0.0, c.rest_bend + float(rng.uniform(-1, 1)) * c.bend_uncertainty)
         self.bend_heading_deg = float(rng.uniform(0.0, 360.0))
+        if placement is not None:
+            if placement.fixture_mm is not None:
+                drawn = np.array(placement.fixture_mm, dtype=float)
+            if placement.bend_deg is not None:
+                self.bend_deg = max(0.0, float(placement.bend_deg))
+            if placement.bend_heading_deg is not None:
+                self.bend_heading_deg = float(placement.bend_heading_deg)
         self.fixture_mm = tuple(float(v) for v in drawn)  # base frame
         fixture_world = (self._base @ np.append(drawn, 1.0))[:3] * MM
 
@@ -261,6 +280,11 @@ class CellSim:
         self.jaw_touch_force_n = 0.0
         self.palm_touched = False
         self.arm_touched = False
+        # Each physics step's touches of the cable that no part but the closing jaws may make,
+        # (time, part, force, depth) (_touch); and per stepped contact, the largest force of
+        # one gripper part on the cable.
+        self.touch_trace: list[tuple[float, str, float, float]] = []
+        self.force_trace: list[tuple[float, float]] = []
         self._wall_start = time.perf_counter()
         self._sim_start = time_s
 
@@ -540,10 +564,10 @@ class CellSim:
     def _watch_contacts(self) -> None:
         if self.cable is None:
             return
-        if not self.arm_touched and _touching(
-            self.client.getContactPoints(bodyA=self.cable.body, bodyB=self.arm.body)
-        ):
+        arm = _touching(self.client.getContactPoints(bodyA=self.cable.body, bodyB=self.arm.body))
+        if arm:
             self.arm_touched = True
+            self._touch("arm", arm)
         contacts = self.client.getContactPoints(bodyA=self.cable.body, bodyB=self.gripper.body)
         touching = _touching(contacts)
         if not touching:
@@ -552,12 +576,22 @@ class CellSim:
         for contact in touching:
             force[contact[4]] = force.get(contact[4], 0.0) + contact[9]
         self.max_contact_force_n = max(self.max_contact_force_n, max(force.values()))
+        self.force_trace.append((self.time_s, max(force.values())))
         jaws = [force[link] for link in Gripper.JAWS if link in force]
         if jaws and not self.gripper.closing:
             self.jaw_touched_before_grip = True
             self.jaw_touch_force_n = max(self.jaw_touch_force_n, *jaws)
+            self._touch("jaws", [c for c in touching if c[4] in Gripper.JAWS])
         if Gripper.TCP in force:
             self.palm_touched = True
+            self._touch("palm", [c for c in touching if c[4] == Gripper.TCP])
+
+    def _touch(self, part: str, contacts: list) -> None:
+        """Note a touch of the cable by `part` (jaws while open, palm, arm) at this step: its
+        force (N) and how deep the contact went (mm, negative when they overlap), for
+        verifier.cell.safety."""
+        depth = min(c[8] for c in contacts) / MM
+        self.touch_trace.append((self.time_s, part, sum(c[9] for c in contacts), depth))
 
     def cable_at(self, z_mm: float) -> tuple[float, float] | None:
         """Where the cable's axis crosses the height `z_mm` of the base frame: (x, y) in mm; None

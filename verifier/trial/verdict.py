@@ -36,6 +36,8 @@ class Verdict:
     events: list[dict] = field(default_factory=list)
     # With coverage: {file name: {line: times run}} (verifier.trial.coverage); None without.
     lines_run: dict[str, dict[int, int]] | None = None
+    # The safety properties and their margins (verifier.trial.properties.PropertyResult).
+    properties: list = field(default_factory=list)
 
     def as_json(self) -> dict:
         """The verdict as JSON; the lines run are left to verifier.trial.coverage's own object."""

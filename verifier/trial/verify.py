@@ -25,10 +25,12 @@ from krlgen.model.cell import B1_SPOTS, Cell, load_cell
 from krlgen.model.diagnostics import Finding, InputError
 from verifier.controller.krc import Controller
 from verifier.krl.program_tree import KRL_SUFFIXES, ProgramTree, load_tree
+from verifier.trial.properties import evaluate
 from verifier.trial.verdict import Verdict, verdict_of
 
 if TYPE_CHECKING:  # matplotlib and the renderer only load for --report
     from verifier.trial.report import TrialRecorder
+    from verifier.trial.scenario import Scenario
 
 
 def locate(krc: Path, cell_file: str | None) -> tuple[Cell, Path, list[str]]:
@@ -152,17 +154,30 @@ def trial(
     recorder: TrialRecorder | None = None,
     coverage: bool = False,
     faults: tuple = (),
+    scenario: Scenario | None = None,
 ) -> Verdict:
     """One seeded trial of the skill in `folder` against the physical cell; a `recorder`
     (verifier.trial.report's, for `--report`; anything with its `attach(controller, sim)` and
     `finish(controller, sim)`) logs the ticks and renders the cell as it goes. With `coverage`
-    the verdict carries the lines run (verifier.trial.coverage). `faults` (verifier.trial.faults) break the
-    physical cell's devices, change what it is built from or the velocities the skill is
-    called with."""
-    from verifier.cell.physical_cell import CellSim
+    the verdict carries the lines run (verifier.trial.coverage). `faults` (verifier.trial.faults)
+    break the physical cell's devices, change what it is built from or the velocities the skill
+    is called with. A `scenario` (verifier.trial.scenario) gives what the seed would draw of
+    the physical cell and what the operator does; the seed is then the scenario's."""
+    from verifier.cell.physical_cell import CellSim, Placement
+    from verifier.cell.safety import SafetyWatch
 
     tree = program_tree(folder)
     physical = cell
+    placement = None
+    stops = tuple((s.at, s.at + s.duration) for s in cell.operation.stops)
+    override_changes: tuple = ()
+    if scenario is not None:
+        physical = scenario.physical_cell(cell)
+        placement = Placement(scenario.fixture_mm, scenario.bend_deg, scenario.bend_heading_deg)
+        stops = scenario.operator_stops(cell)
+        override_changes = scenario.override_changes
+        seed = scenario.seed
+        until_s = scenario.until_s
     for fault in faults:
         physical = fault.physical_cell(physical)
     with_cable = all(fault.with_cable for fault in faults)
@@ -174,9 +189,10 @@ def trial(
         with_cable=with_cable,
         visuals=recorder is not None,  # only a report renders the cell
         once=True,
+        placement=placement,
         **parameters,
     ) as sim:
-        operation = cell.operation
+        operation = physical.operation
         controller = Controller(
             tree,
             profile=cell.robot.kss_profile,
@@ -185,26 +201,33 @@ def trial(
             coverage=coverage,
             mode=operation.mode,
             override=operation.override,
-            operator_stops=tuple((s.at, s.at + s.duration) for s in operation.stops),
+            operator_stops=stops,
+            override_changes=override_changes,
         )
         sim.device_faults = tuple(faults)
         sim.attach(controller)
         for fault in faults:
             fault.attach(controller, sim)
+        watch = SafetyWatch(sim, cell)
+        controller.tick_hooks.append(watch)
         # Where the cable hung before the robot moved: what the program measures (the feed may
         # push it aside later, and the grasp error must not hide that).
-        at_rest = sim.cable_at(cell.skill.start.z)
+        at_rest = sim.cable_at(physical.skill.start.z)
         if recorder is not None:
             recorder.attach(controller, sim)
         velocities = (cell.skill.v_scan, cell.skill.v_feed)
+        if scenario is not None:
+            velocities = scenario.velocities(cell)
         for fault in faults:
             velocities = fault.call(*velocities)
         result = controller.run(cell.skill.name, tuple(velocities), until_s)
         if recorder is not None:
             recorder.finish(controller, sim)
         grasp = sim.grasp()
+        watched = watch.finish(controller)
     cable_xy = at_rest or grasp.cable_xy_mm
     verdict = verdict_of(cell, seed, result, controller.data_lists(), grasp, cable_xy)
+    verdict.properties = evaluate(cell, physical, verdict, watched)
     if controller.lines_run is not None:
         from verifier.trial.coverage import lines_by_file
 
@@ -295,6 +318,10 @@ def human(verdict: Verdict) -> str:
         )
     lines.append(f"largest contact force on the cable: {verdict.max_contact_force_n:.1f} N")
     lines.append(f"cycle time: {verdict.cycle_time_s:.3f} s (seed {verdict.seed})")
+    if verdict.properties:
+        from verifier.trial.properties import property_lines
+
+        lines += property_lines(verdict.properties)
     if verdict.steps:
         lines.append("steps:")
         lines += [f"  {s['t']:7.3f} s  {s['step']}" for s in verdict.steps]
