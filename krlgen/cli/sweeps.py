@@ -72,7 +72,7 @@ def cluster(command: str, address: str | None):
 
 def verify_commissioning(krc, cell_file, seed, as_json):
     """--commissioning: the stages one line each (or JSON); exit 1 when a stage did not pick
-    the cable, or failed silently."""
+    the cable, failed silently or broke a safety property."""
     import json
 
     from verifier.experiments.commissioning import commissioning, table
@@ -98,7 +98,7 @@ def verify_every_fault(
 ):
     """--faults all: each fault alone, once with `seed`, judged; exit 1 when one was not
     handled (a silent failure, a runtime error of the program, a result the fault does not
-    allow, a crashed trial). With `scheduler` (an address) the trials run on that cluster."""
+    allow, a crashed trial) or broke a safety property. With `scheduler` (an address) the trials run on that cluster."""
     import json
 
     from verifier.experiments.fault_runs import fault_table, run_every_fault
@@ -134,7 +134,7 @@ def verify_every_fault(
             write_coverage(report_dir, measured)
 
     written(report_dir, write)
-    finish(passed=all(t.handled for t in trials))
+    finish(passed=all(t.handled and not t.broken for t in trials))
 
 
 def program_coverage(folder: Path, runs: list) -> tuple:
@@ -222,6 +222,11 @@ def interrupted(exc: BaseException, done: int, total: int, journal) -> NoReturn:
     )
     click.echo(f"krlgen verify: interrupted after {done} of {total} trials{how}", err=True)
     end(code)
+
+
+def _broke(result) -> bool:
+    """The trial broke a safety property (docs/properties.md)."""
+    return any(m <= 0 for m in (result.margins or {}).values())
 
 
 def replay_names(conditions: list) -> list[str]:
@@ -428,7 +433,7 @@ def verify_sweep(
             with open(out / "trials.csv", "w", encoding="utf-8") as f:
                 f.write(
                     "condition,vary,trial,seed,outcome,program_result,agrees,silent_failure,"
-                    "cycle_time_s,error_eta_mm,error_xi_mm,crash\n"
+                    "cycle_time_s,error_eta_mm,error_xi_mm,crash,properties_broken\n"
                 )
                 for r in every:
                     e = r.grasp_error_mm or {}
@@ -439,8 +444,9 @@ def verify_sweep(
                         f"{r.condition},{vary_text},{r.trial},{r.seed},{r.outcome or ''},"
                         f"{'' if r.program_result is None else r.program_result},{r.agrees},"
                         f"{r.silent_failure},{r.cycle_time_s or ''},{e.get('eta', '')},"
-                        f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')}\n"
+                        f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')},"
+                        f"{';'.join(n for n, m in (r.margins or {}).items() if m <= 0)}\n"
                     )
 
         written(report_dir, write)
-        finish(passed=not any(r.outcome is None or r.silent_failure for r in every))
+        finish(passed=not any(r.outcome is None or r.silent_failure or _broke(r) for r in every))

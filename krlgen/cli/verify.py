@@ -258,12 +258,13 @@ def command(
     # With faults injected, passing means ending with a result the faults demand, not picking.
     # Passing is picking, the program saying so, and every safety property held.
     passed = verdict.outcome == "S" and verdict.agrees and all(p.held for p in verdict.properties)
-    if injected:
-        passed, why = judge(injected, verdict, cell)
+    if injected:  # and every safety property held, faults or none
+        handled, why = judge(injected, verdict, cell)
+        passed = handled and all(p.held for p in verdict.properties)
     if as_json:
         out = verdict.as_json()
         if injected:
-            out["faults"] = {"names": [f.name for f in injected], "handled": passed, "why": why}
+            out["faults"] = {"names": [f.name for f in injected], "handled": handled, "why": why}
         if lines is not None:
             out["coverage"] = lines
         click.echo(json.dumps(out, indent=1))
@@ -271,7 +272,7 @@ def command(
         click.echo(human(verdict))
         if injected:
             click.echo("faults: " + "; ".join(f"{f.name} ({f.what})" for f in injected))
-            click.echo(f"handled: {'yes' if passed else 'NO'}, {why}")
+            click.echo(f"handled: {'yes' if handled else 'NO'}, {why}")
         for line in lines or []:
             click.echo(line)
         if verdict.error is not None:  # where the program stopped, as `krlgen run` says it

@@ -350,10 +350,20 @@ def every_fault(built):
 
 
 @pytest.mark.slow
-def test_faults_all_prints_one_line_per_fault_and_exits_0_when_all_are_handled(every_fault):
+def test_faults_all_prints_one_line_per_fault_and_exits_1_while_one_breaks_a_property(
+    every_fault,
+):
     result = every_fault
-    assert result.exit_code == 0, result.output
     lines = result.stdout.splitlines()
+    # every fault is handled, but today some break a safety property (issue 29 fixes the
+    # skill): the summary names them and the command exits 1
+    n = len(FAULT_NAMES)
+    assert f"{n} of {n} faults handled as the skill's error handling demands" in lines
+    (broke,) = [line for line in lines if " broke a safety property: " in line]
+    named = broke.split(": ")[1].split(", ")
+    assert broke.startswith(f"{len(named)} broke") and set(named) <= set(FAULT_NAMES)
+    assert result.exit_code == 1, result.output
+    lines = [line for line in lines if "safety properties broken" not in line]
     assert lines[0].split()[:4] == ["fault", "program", "result", "outcome"]
     rows = {line.split()[0]: line.split() for line in lines[1 : 1 + len(FAULT_NAMES)]}
     assert list(rows) == list(FAULT_NAMES)

@@ -42,9 +42,11 @@ def sweep(built, *vary: str) -> dict:
     for v in (*vary, PAPERS_SKILL):
         args += ["--vary", v]
     result = invoke(*args)
-    assert result.exit_code == 0, result.output  # no crash, no silent failure
     (condition,) = json.loads(result.stdout)["conditions"]
-    assert condition["silent_failures"] == 0
+    assert condition["silent_failures"] == 0 and not condition["crashed"], result.output
+    # exit 1 only for what the table says: a safety property broken in some trial
+    broke = any(p["broken"] for p in condition["properties"].values())
+    assert result.exit_code == (1 if broke else 0), result.output
     return condition
 
 

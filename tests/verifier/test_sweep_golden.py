@@ -31,7 +31,13 @@ def test_the_e1_sweep_of_the_sample_cell_gives_the_golden_json(tmp_path):
         timeout=600,
         check=False,
     )
-    assert result.returncode == 0, result.stderr
     if os.environ.get("KRLGEN_UPDATE_GOLDEN"):
         GOLDEN.write_text(result.stdout, encoding="utf-8")
     assert json.loads(result.stdout) == json.loads(GOLDEN.read_text(encoding="utf-8"))
+    # exit 1 exactly when a trial failed silently or broke a safety property (it crashes none)
+    conditions = json.loads(result.stdout)["conditions"]
+    failed = any(
+        c["silent_failures"] or any(p["broken"] for p in c["properties"].values())
+        for c in conditions
+    )
+    assert result.returncode == (1 if failed else 0), result.stderr

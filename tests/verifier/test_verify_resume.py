@@ -58,7 +58,12 @@ def test_a_resumed_study_gives_the_json_and_report_of_an_uninterrupted_one(
     study = [tree, "--trials", "2", "--seed", "5", "--vary", "skill.v_scan=0.2,0.3"]
     study += ["--coverage", "--model-uncertainty", "--json", "--jobs", "1"]
     whole = run_cli("verify", *study, "--report", tmp_path / "whole", catch_exceptions=True)
-    assert exit_code_of(whole) == 0, whole.output
+    broke = any(
+        p["broken"]
+        for c in json.loads(whole.stdout)["conditions"]
+        for p in c["properties"].values()
+    )
+    assert exit_code_of(whole) == (1 if broke else 0), whole.output
     # As if interrupted after three trials, the third line cut short as it was written.
     (tmp_path / "cut").mkdir()
     lines = (tmp_path / "whole" / "trials.jsonl").read_bytes().split(b"\n")
@@ -68,7 +73,7 @@ def test_a_resumed_study_gives_the_json_and_report_of_an_uninterrupted_one(
     resumed = run_cli(
         "verify", *study, "--report", tmp_path / "cut", "--resume", catch_exceptions=True
     )
-    assert exit_code_of(resumed) == 0, resumed.output
+    assert exit_code_of(resumed) == exit_code_of(whole), resumed.output
     assert "resumed: 2 of 4 trials already done" in resumed.stderr
     assert "the last line of" in resumed.stderr and "was cut short" in resumed.stderr
     done_before = {(r["condition"], r["trial"]) for r in journal_lines(tmp_path / "cut")[1:3]}

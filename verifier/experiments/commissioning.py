@@ -4,7 +4,8 @@ A programmer runs a new program first in T1 at a low override, then in T1 at 100
 and stops it on the way, by the STOP key or by letting go of the enabling switch. Each stage here
 is one seeded trial of the physical cell in that mode and override, with one operator stop at a
 seeded random moment of the run (drawn within the cycle the same stage takes without the stop),
-lasting STOP_S. A stage passes when the cable is picked and the program says so.
+lasting STOP_S. A stage passes when the cable is picked, the program says so and every safety
+property held (docs/properties.md).
 """
 
 from __future__ import annotations
@@ -31,7 +32,12 @@ class Stage:
 
     @property
     def passed(self) -> bool:
-        return self.verdict.outcome == "S" and self.verdict.agrees
+        return self.verdict.outcome == "S" and self.verdict.agrees and not self.broken
+
+    @property
+    def broken(self) -> list[str]:
+        """The safety properties the stage broke (docs/properties.md)."""
+        return [p.name for p in self.verdict.properties if not p.held]
 
     def as_json(self) -> dict:
         return {
@@ -71,6 +77,8 @@ def table(stages: list[Stage]) -> list[str]:
             f"{v.outcome:<8}{v.program_result_name:<18}{v.cycle_time_s:>7.2f} s  "
             f"{'yes' if s.passed else 'NO'}{silent}"
         )
+        if s.broken:
+            lines.append(f"  safety properties broken: {', '.join(s.broken)}")
     passed = sum(s.passed for s in stages)
     lines.append(
         f"commissioning: {passed} of {len(stages)} stages passed "

@@ -62,7 +62,13 @@ class FaultTrial:
             "error": v.error if v else None,
             "cycle_time_s": v.cycle_time_s if v else None,
             "seed": v.seed if v else None,
+            "properties": [p.as_json() for p in v.properties] if v else None,
         }
+
+    @property
+    def broken(self) -> list[str]:
+        """The safety properties the trial broke (docs/properties.md)."""
+        return [p.name for p in self.verdict.properties if not p.held] if self.verdict else []
 
 
 def run_every_fault(
@@ -105,6 +111,11 @@ def fault_table(trials: list[FaultTrial]) -> str:
         lines.append(
             f"{t.fault:<{w}} {result:<18} {outcome:<7} {'yes' if t.handled else 'NO':<7} {t.why}"
         )
+        if t.broken:
+            lines.append(f"{'':<{w}}   safety properties broken: {', '.join(t.broken)}")
     handled = sum(t.handled for t in trials)
     lines.append(f"{handled} of {len(trials)} faults handled as the skill's error handling demands")
+    broke = [t.fault for t in trials if t.broken]
+    if broke:
+        lines.append(f"{len(broke)} broke a safety property: {', '.join(broke)}")
     return "\n".join(lines)

@@ -18,12 +18,14 @@ from collections.abc import Callable, Iterable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Self
 
 import numpy as np
 import yaml
 
 from krlgen.model.cell import Cell
 from krlgen.model.diagnostics import Finding, InputError
+from verifier.trial.properties import PROPERTIES
 
 OUTCOMES = ("S", "f", "U")
 
@@ -130,6 +132,8 @@ class TrialResult:
     crash: str | None = None
     lines_run: dict | None = None  # with coverage: {file name: {line: n}} (verifier.trial.coverage)
     model: dict | None = None  # with --model-uncertainty: the parameters drawn for it
+    # The safety properties' margins (verifier.trial.properties): 0 or less is broken.
+    margins: dict | None = None
 
 
 @dataclass
@@ -176,8 +180,23 @@ class Condition:
                 "mean": float(np.mean(cycle)) if cycle else None,
                 "max": float(np.max(cycle)) if cycle else None,
             },
+            "properties": self._properties(done),
             **self._uncertainty(),
         }
+
+    @staticmethod
+    def _properties(done: list[TrialResult]) -> dict:
+        """Per safety property: the trials that broke it and its smallest margin (which trial)."""
+        out = {}
+        for name in PROPERTIES:
+            seen = [(r.margins[name], r.trial) for r in done if r.margins and name in r.margins]
+            smallest = min(seen) if seen else (None, None)
+            out[name] = {
+                "broken": sum(m <= 0 for m, _ in seen),
+                "smallest": smallest[0],
+                "smallest_trial": smallest[1],
+            }
+        return out
 
     def _uncertainty(self) -> dict:
         """With --model-uncertainty: which of the model's uncertain parameters moves S most."""
@@ -260,6 +279,7 @@ def run_trial(job: tuple, recorder=None) -> TrialResult:
         verdict.grasp_error_mm,
         lines_run=verdict.lines_run,
         model=drawn or None,
+        margins={p.name: p.margin for p in verdict.properties},
     )
 
 
@@ -363,31 +383,48 @@ def _terminated(signum, frame) -> None:
 
 
 def _in_workers(work: list[tuple], jobs: int, arrived: Callable[[TrialResult], None]) -> None:
-    """The trials in `jobs` forked processes, each result handed to `arrived` as it finishes.
-    Whatever ends the sweep early (Ctrl-C, SIGTERM, which `sweep` turns into Terminated, an
-    error) kills the workers at once rather than letting them run the trials still queued; a
-    worker whose parent dies, even by SIGKILL, is killed by the kernel (_worker_start)."""
-    import multiprocessing
+    """The trials in `jobs` forked processes, each result handed to `arrived` as it finishes."""
+    with Workers(jobs) as workers:
+        workers.run(run_trial, work, lambda n, result: arrived(result))
 
-    pool = ProcessPoolExecutor(
-        max_workers=jobs,
-        mp_context=multiprocessing.get_context("fork"),
-        initializer=_worker_start,
-        initargs=(os.getpid(),),
-    )
-    try:
-        # As they finish, not in order: a trial done while an earlier one still runs is
-        # journaled at once, and an interrupt loses only the trials still running.
-        for future in as_completed([pool.submit(run_trial, job) for job in work]):
-            arrived(future.result())
-    except BaseException:
+
+class Workers:
+    """`jobs` forked processes that run jobs as `run` hands them out, for as long as the `with`
+    block lasts (a falsifier's batches reuse them). Whatever ends the block early (Ctrl-C,
+    SIGTERM, which `sweep` turns into Terminated, an error) kills the workers at once rather than
+    letting them run the jobs still queued; a worker whose parent dies, even by SIGKILL, is
+    killed by the kernel (_worker_start)."""
+
+    def __init__(self, jobs: int):
+        import multiprocessing
+
+        self.pool = ProcessPoolExecutor(
+            max_workers=jobs,
+            mp_context=multiprocessing.get_context("fork"),
+            initializer=_worker_start,
+            initargs=(os.getpid(),),
+        )
+
+    def run(self, function: Callable, work: list, arrived: Callable[[int, object], None]) -> None:
+        """`function(job)` of each job of `work`; `arrived(n, result)` with each job's number
+        and result as it finishes (as they finish, not in order: a trial done while an earlier
+        one still runs is journaled at once, and an interrupt loses only those still running)."""
+        futures = {self.pool.submit(function, job): n for n, job in enumerate(work)}
+        for future in as_completed(futures):
+            arrived(futures[future], future.result())
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, kind, exc, tb) -> None:
+        if kind is None:
+            self.pool.shutdown()
+            return
         # The executor has no way to stop running work; its processes are its own (CPython
         # 3.8 to 3.13 keep them in _processes).
-        for process in list(getattr(pool, "_processes", {}).values()):
+        for process in list(getattr(self.pool, "_processes", {}).values()):
             process.kill()
-        pool.shutdown(wait=False, cancel_futures=True)
-        raise
-    pool.shutdown()
+        self.pool.shutdown(wait=False, cancel_futures=True)
 
 
 def _worker_start(parent: int) -> None:
@@ -460,6 +497,15 @@ def table(conditions: list[Condition], trials: int) -> str:
             lines.append(
                 f"  trial {crash['trial']} (seed {crash['seed']}) crashed: {crash['error']}"
             )
+        broken = [
+            f"{name} in {p['broken']} (smallest {p['smallest']:g}"
+            f"{' ' + PROPERTIES[name].unit if PROPERTIES[name].unit else ''}, "
+            f"trial {p['smallest_trial']})"
+            for name, p in s["properties"].items()
+            if p["broken"]
+        ]
+        if broken:
+            lines.append("  safety properties broken: " + "; ".join(broken))
         if "model_uncertainty" in s:
             from verifier.experiments.uncertainty import lines as model_lines
 
@@ -467,4 +513,7 @@ def table(conditions: list[Condition], trials: int) -> str:
     if common:
         lines.append("every condition: " + ", ".join(f"{k}={v}" for k, v in common.items()))
     lines.append(f"{trials} trials per condition; S/f/U counts with 95 % Wilson intervals")
+    ran = any(r.margins for c in conditions for r in c.results)
+    if ran and not any(p["broken"] for c in conditions for p in c.summary()["properties"].values()):
+        lines.append("safety properties (docs/properties.md): held in every trial")
     return "\n".join(lines)

@@ -37,6 +37,7 @@ REPLAY_CAPTION_PX = 58  # the text band under each frame
 REPLAY_BEAM_COLOURS = {"detects": (220, 0, 0), "B1": (255, 150, 0), "B2": (50, 200, 50)}
 REPLAY_FIRED_S = 0.25  # an interrupt is written on the frames of this long after it fired
 INTERRUPT_GID = "interrupt"  # the gid of each firing's mark on the timeline
+BROKEN_GID = "broken"  # the gid of each broken safety property's mark on the timeline
 
 # Rendering colours (RGBA) of the cell's bodies; the cable's follows its surface.
 CABLE_COLOURS = {
@@ -547,6 +548,23 @@ def timeline_figure(verdict: Verdict, recorder: TrialRecorder):
     gripper.set_xlim(0, end_s)
     for axes in rows:
         axes.grid(True, axis="x", lw=0.3)
+    # Each safety property broken, at the moment it broke, with the KRL line running then.
+    for p in verdict.properties:
+        if p.held or p.at_s is None:
+            continue
+        for axes in rows:
+            axes.axvline(p.at_s, color="tab:red", lw=1.2, gid=BROKEN_GID)
+        label = f"{p.name} broken" + (f"\n{p.line}" if p.line else "")
+        b1_light.annotate(
+            label,
+            (p.at_s, 1.0),
+            xycoords=("data", "axes fraction"),
+            xytext=(3, -3),
+            textcoords="offset points",
+            va="top",
+            fontsize=7,
+            color="tab:red",
+        )
     return figure
 
 
