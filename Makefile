@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test fuzz bench clean experiments e1 e1-latency e1-model e2 e2-laser e3
+.PHONY: demo test fuzz bench falsify clean experiments e1 e1-latency e1-model e2 e2-laser e3
 
 # The virtual environment is (re)installed when pyproject.toml changes.
 $(STAMP): pyproject.toml
@@ -31,6 +31,18 @@ fuzz: $(STAMP)
 		tests/test_build_properties.py tests/verifier/test_parser_properties.py \
 		tests/verifier/test_syntax_errors.py tests/verifier/test_verify_properties.py \
 		tests/verifier/test_check_sees_run_errors.py
+
+# `krlgen falsify` on every sample cell (docs/falsify.md): BUDGET trials each, the counterexamples
+# in build/falsify/<cell>/. A property broken is a finding (exit 1), not a reason to stop.
+BUDGET ?= 500
+falsify: $(STAMP)
+	@for cell in samples/*.yaml; do \
+		name=$$(basename $$cell .yaml); \
+		$(BIN)/krlgen build $$cell -o build/falsify/$$name/KRC > /dev/null || exit 2; \
+		echo "== $$cell"; \
+		$(BIN)/krlgen falsify build/falsify/$$name/KRC --budget $(BUDGET) --seed 1 \
+			--report build/falsify/$$name; test $$? -le 1 || exit 2; \
+	done
 
 bench: $(STAMP)
 	$(BIN)/python bench/build_time.py

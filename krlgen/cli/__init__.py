@@ -1,12 +1,12 @@
 """The command line, the top layer: the `krlgen` click group, one module per command
-(build, check, run, verify with its sweeps, tune), the options they share and how they end."""
+(build, check, run, verify with its sweeps, falsify, tune), the options they share and how they end."""
 
 from __future__ import annotations
 
 import click
 
 from krlgen import __version__
-from krlgen.cli import build, check, run, tune, verify
+from krlgen.cli import build, check, falsify, run, tune, verify
 
 
 class _Krlgen(click.Group):
@@ -29,7 +29,7 @@ def main() -> None:
     """Generate KUKA KRL for picking up hanging cables, and verify it in simulation."""
 
 
-for _module in (build, check, run, verify, tune):
+for _module in (build, check, run, verify, falsify, tune):
     main.add_command(_module.command)
 
 __all__ = ["main"]

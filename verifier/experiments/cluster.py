@@ -208,6 +208,34 @@ def faults_on_cluster(cell, folder: Path, seed: int, names, client, **trial_opti
     return _mapped(run_sent_fault, sent, list(names), client, killed)
 
 
+def run_sent_scenario(numbered: tuple) -> tuple:
+    """On a worker: a falsifier's trial (verifier.experiments.falsify_trials.run_scenario),
+    with the number it was sent with."""
+    from verifier.experiments.falsify_trials import run_scenario
+
+    k, job = numbered
+    return k, run_scenario(job)
+
+
+def run_falsify_trials(jobs: list, indexes: list[int], client, arrived) -> None:
+    """A falsifier's trials (ScenarioJob, their programs as data) on `client`'s cluster;
+    `arrived(k, result)` with each job's place in `jobs` as it comes back."""
+    from verifier.experiments.falsify_trials import Margins
+
+    def killed(k: int, exc: Exception) -> tuple:
+        return k, Margins(None, crash=f"KilledWorker: {exc}")
+
+    names = [f"falsify-{index}" for index in indexes]
+    _mapped(
+        run_sent_scenario,
+        list(enumerate(jobs)),
+        names,
+        client,
+        killed,
+        lambda numbered: arrived(*numbered),
+    )
+
+
 def _mapped(function, jobs: list[tuple], names: list[str], client, killed, arrived=None) -> list:
     """`function` of each job on the cluster, the results in the order of `jobs`; `killed(n,
     exc)` stands for the result of a job that killed its workers. Each result is handed to
