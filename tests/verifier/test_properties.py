@@ -39,7 +39,8 @@ def test_a_nominal_pick_holds_every_property_with_its_margin(built, run_cli):
     assert all(p["held"] and p["margin"] > 0 for p in props)
     # the jaws may graze the cable on the way into the prism, below the 0.5 N tolerance
     assert 0 < by["no_push"]["margin"] <= 1.5
-    assert by["fits_aperture"]["margin"] == 7.0  # a 13 mm cable in a 20 mm aperture
+    # a 13 mm cable in a 20 mm aperture: 7 mm to spare, beyond what any wide object could have
+    assert by["fits_aperture"]["margin"] == 0.5 + 40 + 7.0
     assert 0 < by["force_limit"]["margin"] < 20  # the grasp pressed it, below the 20 N limit
     assert by["palm_stop"]["line"].startswith("PICK_DLO.src:")
     assert by["result_agrees"]["margin"] == 1.0

@@ -17,6 +17,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from krlgen.model.cell import Cell
+from verifier.cell.safety import NEAR_MM
 
 # The forces on the cable are judged over this window (s): a clamped capsule's contact force
 # flickers from one physics step to the next (0 N, then 4 N); the mean over 40 ms is the push
@@ -227,10 +228,13 @@ def _fits_aperture(cell: Cell, physical: Cell, watched) -> PropertyResult:
     aperture = cell.gripper.aperture
     width = physical.cable.diameter
     if width <= aperture:
+        # An object that fits cannot break it: farther from breaking it than any wide object
+        # the jaws kept off (their clearance is asked up to NEAR_MM), the more so the thinner
+        # it is, so that a search is led towards the wide ones.
         room = aperture - width
-        return _result(
-            "fits_aperture", room, None, None, f"the {width:g} mm object fits, {room:g} mm to spare"
-        )
+        margin = PUSH_TOLERANCE_N + NEAR_MM + room
+        why = f"the {width:g} mm object fits, {room:g} mm to spare"
+        return _result("fits_aperture", margin, None, None, why)
     closed_on = [c for c in watched.closings if c.between]
     struck = [(t, f) for t, f in touch_forces(watched, "jaws") if f > PUSH_TOLERANCE_N]
     if closed_on and (not struck or closed_on[0].t_s <= struck[0][0]):
