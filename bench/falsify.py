@@ -17,6 +17,8 @@ and `--strategy` run a part.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import statistics
 import sys
 import tempfile
@@ -66,7 +68,10 @@ def main() -> None:
             name, prop, what = CASES[key]
             tree = Path(temporary) / name
             try:
-                krlgen(["build", str(ROOT / "tests" / "cells" / f"{name}.yaml"), "-o", str(tree)])
+                with contextlib.redirect_stdout(io.StringIO()):
+                    krlgen(
+                        ["build", str(ROOT / "tests" / "cells" / f"{name}.yaml"), "-o", str(tree)]
+                    )
             except SystemExit as exit:
                 if exit.code:
                     raise

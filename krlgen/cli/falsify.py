@@ -156,12 +156,11 @@ def command(
         if show:
             sys.stderr.write("\n")
         code = exc.code if isinstance(exc, SystemExit) else 128 + signal.SIGINT
-        how = (
-            f"; they are in {journal.path}: the same command with --resume goes on from there"
-            if journal is not None
-            else ""
-        )
-        click.echo(f"krlgen falsify: interrupted after {count[0]} trials{how}", err=True)
+        done, how = count[0], ""
+        if journal is not None:  # what the journal holds, the line being written counted
+            done = journal.held
+            how = f"; they are in {journal.path}: the same command with --resume goes on from there"
+        click.echo(f"krlgen falsify: interrupted after {done} trials{how}", err=True)
         end(code)
     finally:
         if previous is not None:

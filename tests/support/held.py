@@ -12,6 +12,7 @@ MOMENT is one of
   sim:S          a trial's simulated time reaches S seconds (the controller and the physics under
                  way); in a sweep's worker processes too, each writing its own line
   journaled:N    the study's journal (--report DIR) holds N trials, its line and count written
+  falsified:N    a search's journal (krlgen falsify --report DIR) holds N trials
 
 Ctrl-C reaches the command as in a terminal: SIGINT raises KeyboardInterrupt even where the tests
 run with SIGINT ignored (a CI job started in the background inherits SIG_IGN).
@@ -74,6 +75,19 @@ def hold_once_journaled(fd: int, trials: int) -> None:
     sweeps._interrupts_held = then_held
 
 
+def hold_once_searched(fd: int, trials: int) -> None:
+    from verifier.experiments.falsify_trials import FalsifyJournal
+
+    write = FalsifyJournal.trial
+
+    def then_held(self, tried, result) -> None:
+        write(self, tried, result)
+        if self.held >= trials:
+            hold(fd)
+
+    FalsifyJournal.trial = then_held
+
+
 def main() -> None:
     fd, moment, *args = sys.argv[1:]
     kind, _, value = moment.partition(":")
@@ -82,6 +96,8 @@ def main() -> None:
         hold_in_trials(int(fd), float(value))
     elif kind == "journaled":
         hold_once_journaled(int(fd), int(value))
+    elif kind == "falsified":
+        hold_once_searched(int(fd), int(value))
     else:
         raise SystemExit(f"held.py: unknown moment {moment!r}")
     from krlgen.cli import main as krlgen

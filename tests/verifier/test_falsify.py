@@ -4,11 +4,15 @@ written as scenario files, `krlgen verify --scenario` replaying them, the journa
 from __future__ import annotations
 
 import json
+import os
+import signal
+import subprocess
+import sys
 
 import pytest
 
 from support import ROOT, SAMPLES
-from support.cli import exit_code_of
+from support.cli import HeldCommand, exit_code_of
 
 CELLS = ROOT / "tests" / "cells"
 
@@ -124,3 +128,30 @@ def test_it_finds_the_rescan_strip_shrinks_it_and_the_scenario_replays(tmp_path,
     replayed = {p["name"]: p for p in json.loads(replay.stdout)["properties"]}
     assert replayed["no_push"]["margin"] == found["counterexample"]["margin"]
     assert replayed["no_push"]["line"] == found["counterexample"]["line"]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="POSIX signals")
+def test_ctrl_c_mid_search_says_how_far_and_resume_finishes_it(sample, run_cli, tmp_path):
+    """Held once the search's first trial is journaled (tests/support/held.py), Ctrl-C ends it
+    with one line and exit 130; the journal holds that trial, and --resume runs the rest to the
+    result of a search never interrupted."""
+    report = tmp_path / "search"
+    search = ["falsify", str(sample), "--budget", "3", "--seed", "2", "--jobs", "1", "--json"]
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.PIPE, "text": True}
+    with HeldCommand("falsified:1", *search, "--report", str(report), **quiet) as held:
+        held.wait_held()
+        os.killpg(held.pid, signal.SIGINT)
+        _, err = held.process.communicate(timeout=60)
+    assert held.process.returncode == 130, err
+    assert err.strip().splitlines()[-1] == (
+        f"krlgen falsify: interrupted after 1 trials; they are in {report / 'falsify.jsonl'}: "
+        "the same command with --resume goes on from there"
+    )
+    assert "Traceback" not in err
+    assert len((report / "falsify.jsonl").read_text().splitlines()) == 1 + 1
+    resumed = run_cli(*search, "--report", report, "--resume")
+    assert exit_code_of(resumed) == 0, resumed.output
+    assert "resumed: 1 trials already done" in resumed.stderr
+    whole = run_cli(*search, "--report", tmp_path / "whole")
+    assert json.loads(resumed.stdout) == json.loads(whole.stdout)

@@ -191,6 +191,21 @@ def test_every_fault_on_the_cluster_is_judged_as_here(tree, cluster, run_cli):
     assert json.loads(there.stdout) == json.loads(here.stdout)
 
 
+def test_a_falsifier_on_the_cluster_searches_as_here(tree, cluster, run_cli, tmp_path):
+    search = ["falsify", tree, "--budget", "3", "--seed", "4", "--json"]
+    here = run_cli(*search, "--jobs", "1", "--report", tmp_path / "here")
+    there = run_cli(
+        *search, "--scheduler", cluster.scheduler_address, "--report", tmp_path / "there"
+    )
+    assert exit_code_of(here) == exit_code_of(there) == 0, there.output
+    assert json.loads(there.stdout) == json.loads(here.stdout)
+    journal = [
+        (tmp_path / name / "falsify.jsonl").read_text().splitlines()[1:]
+        for name in ("here", "there")
+    ]
+    assert sorted(journal[0]) == sorted(journal[1])  # the same trials, in the order they finished
+
+
 def test_an_address_where_no_scheduler_answers_is_one_line_and_exit_2(tree, run_cli):
     result = run_cli(
         "verify", tree, "--trials", "2", "--scheduler", "tcp://127.0.0.1:1", catch_exceptions=True

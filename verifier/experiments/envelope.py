@@ -256,8 +256,11 @@ class Space:
                 lines.append("hanging: " + ", ".join(h.name for h in self.hanging))
             elif d.name == "mode":
                 lines.append("mode: " + ", ".join(self.modes))
-            elif d.unit == "share":
-                lines.append(f"{d.name}: anywhere")
+            elif d.name == "diameter":
+                ranges = [f"{lo:g}..{hi:g} mm" for lo, hi in (h.diameter for h in self.hanging)]
+                lines.append("diameter: " + ", ".join(ranges))
+            elif d.name.endswith(".at"):
+                lines.append(f"{d.name}: any moment of the run")
             else:
                 lines.append(f"{d.name}: {d.low:g}..{d.high:g}{unit}")
         return lines

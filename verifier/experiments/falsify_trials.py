@@ -189,7 +189,10 @@ def header(cell: Cell, folder: Path, seed: int, budget: int, strategy: str, prop
 
 
 class FalsifyJournal(Journal):
-    """The journal of a search: `trial` writes one trial's line at once."""
+    """The journal of a search: `trial` writes one trial's line at once; `held` counts the
+    trials it holds (an interrupted search says that many are done)."""
+
+    held = 0
 
     def trial(self, tried, result: Margins) -> None:
         line = {
@@ -199,6 +202,7 @@ class FalsifyJournal(Journal):
             "result": asdict(result),
         }
         self._write((json.dumps(line) + "\n").encode())
+        self.held += 1
 
 
 def start_journal(path: Path, head: dict) -> FalsifyJournal:
@@ -264,7 +268,9 @@ def resume_journal(
         file.seek(0, os.SEEK_END)
     except OSError as exc:
         raise JournalError(f"--report: cannot write {path} ({exc.strerror or exc})") from None
-    return FalsifyJournal(path, file), done
+    journal = FalsifyJournal(path, file)
+    journal.held = len(done)
+    return journal, done
 
 
 def _json(line: bytes):
