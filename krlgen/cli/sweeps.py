@@ -374,7 +374,7 @@ def verify_sweep(
         except JournalError as exc:
             fail(f"krlgen verify: {exc}")
         except (KeyboardInterrupt, Terminated) as exc:
-            interrupted(exc, arrived[0], total, journal)
+            interrupted(exc, arrived[0] if journal is None else journal.held, total, journal)
         finally:
             if journal is not None:
                 journal.close()

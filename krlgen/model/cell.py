@@ -39,7 +39,7 @@ from krlgen.model.units import (
     TIME,
     quantity,
 )
-from krlgen.model.yaml_source import line_of, load_yaml
+from krlgen.model.yaml_source import line_of, load_yaml_file
 
 Mm = quantity(LENGTH, ge=-10000, le=10000)
 Deg = quantity(ANGLE, ge=-360, le=360)
@@ -1102,7 +1102,7 @@ def _reach_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     return []
 
 
-def _pydantic_findings(exc: ValidationError, file: str, lines) -> list[Finding]:
+def pydantic_findings(exc: ValidationError, file: str, lines) -> list[Finding]:
     findings = []
     for error in exc.errors(include_url=False):
         loc = tuple(
@@ -1130,22 +1130,13 @@ def load_cell(path: str | Path) -> Cell:
     """Read and validate a cell file; raise InputError with every finding."""
     path = Path(path)
     name = str(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError([Finding(name, 1, 1, f"cannot be read: {exc.strerror}")]) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise InputError([Finding(name, line, 1, "is not UTF-8 text")]) from None
-    data, lines = load_yaml(text, name)
+    data, lines = load_yaml_file(path)
     if not isinstance(data, dict):
         raise InputError([Finding(name, 1, 1, "must be a mapping of sections (robot, io, ...)")])
     try:
         cell = Cell.model_validate(data)
     except ValidationError as exc:
-        raise InputError(_pydantic_findings(exc, name, lines)) from None
+        raise InputError(pydantic_findings(exc, name, lines)) from None
     problems = consistency_problems(cell)
     if problems:
         raise InputError(

@@ -8,6 +8,7 @@ millions of values (a "billion laughs" file would otherwise take gigabytes).
 
 from __future__ import annotations
 
+from pathlib import Path as FilePath
 from typing import Any
 
 import yaml
@@ -130,3 +131,19 @@ def line_of(lines: dict[Path, tuple[int, int]], path: Path) -> tuple[int, int]:
     while path and path not in lines:
         path = path[:-1]
     return lines.get(path, (1, 1))
+
+
+def load_yaml_file(path: FilePath | str) -> tuple[Any, dict[Path, tuple[int, int]]]:
+    """The YAML file at `path` read as UTF-8 (a BOM allowed) and parsed: (data, key path to
+    (line, column)); InputError naming the file for one that cannot be read or is no text."""
+    name = str(path)
+    try:
+        raw = FilePath(path).read_bytes()
+    except OSError as exc:
+        raise InputError([Finding(name, 1, 1, f"cannot be read: {exc.strerror}")]) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise InputError([Finding(name, line, 1, "is not UTF-8 text")]) from None
+    return load_yaml(text, name)

@@ -12,7 +12,6 @@ and takes those the journal holds from it (checking that each is the trial it as
 from __future__ import annotations
 
 import json
-import os
 import traceback
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
@@ -25,8 +24,10 @@ from verifier.experiments.journal import (
     Journal,
     JournalError,
     cell_digest,
+    create,
     model_digest,
     programs_digest,
+    reopen,
 )
 from verifier.trial.scenario import Scenario
 
@@ -189,10 +190,7 @@ def header(cell: Cell, folder: Path, seed: int, budget: int, strategy: str, prop
 
 
 class FalsifyJournal(Journal):
-    """The journal of a search: `trial` writes one trial's line at once; `held` counts the
-    trials it holds (an interrupted search says that many are done)."""
-
-    held = 0
+    """The journal of a search: `trial` writes one trial's line at once."""
 
     def trial(self, tried, result: Margins) -> None:
         line = {
@@ -207,14 +205,7 @@ class FalsifyJournal(Journal):
 
 def start_journal(path: Path, head: dict) -> FalsifyJournal:
     """A new journal at `path` (a search there before starts over)."""
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        file = open(path, "wb", buffering=0)  # noqa: SIM115 - the journal closes it
-    except OSError as exc:
-        raise JournalError(f"--report: cannot write {path} ({exc.strerror or exc})") from None
-    journal = FalsifyJournal(path, file)
-    journal._write((json.dumps(head) + "\n").encode())
-    return journal
+    return create(path, head, FalsifyJournal)
 
 
 _RESULT_FIELDS = {f.name for f in fields(Margins)}
@@ -262,13 +253,7 @@ def resume_journal(
         if index in done:
             raise JournalError(f"--resume: {path}:{n}: trial {index} is in it twice")
         done[index] = (row["scenario"], Margins(**result))
-    try:
-        file = open(path, "r+b", buffering=0)  # noqa: SIM115 - the journal closes it
-        file.truncate(len(data) - len(partial))  # a line cut short: its trial runs again
-        file.seek(0, os.SEEK_END)
-    except OSError as exc:
-        raise JournalError(f"--report: cannot write {path} ({exc.strerror or exc})") from None
-    journal = FalsifyJournal(path, file)
+    journal = reopen(path, data, partial, FalsifyJournal)
     journal.held = len(done)
     return journal, done
 

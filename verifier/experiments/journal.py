@@ -120,14 +120,18 @@ def programs_digest(folders: list[Path]) -> str:
 
 
 class Journal:
-    """An open journal: `append` writes a trial's result as one line, at once."""
+    """An open journal: `append` writes a trial's result as one line, at once; `held` counts
+    the trials it holds, so that an interrupted study says as many are done as it holds
+    (wherever the interrupt came: a signal cannot be held back from every thread)."""
 
     def __init__(self, path: Path, file):
         self.path = path
         self._file = file
+        self.held = 0
 
     def append(self, result: TrialResult) -> None:
         self._write((json.dumps(asdict(result)) + "\n").encode())
+        self.held += 1
 
     def _write(self, data: bytes) -> None:
         try:
@@ -152,14 +156,31 @@ class Journal:
 
 def start(path: Path, study: Study) -> Journal:
     """A new journal of `study` at `path`, replacing any journal there (the study starts over)."""
+    return create(path, study.header())
+
+
+def create(path: Path, header: dict, kind: type[Journal] = Journal) -> Journal:
+    """A new journal (of `kind`) at `path` with its header line, replacing any file there."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         file = open(path, "wb", buffering=0)  # noqa: SIM115 - the Journal closes it
     except OSError as exc:
         raise JournalError(f"--report: cannot write {path} ({exc.strerror or exc})") from None
-    journal = Journal(path, file)
-    journal._write((json.dumps(study.header()) + "\n").encode())
+    journal = kind(path, file)
+    journal._write((json.dumps(header) + "\n").encode())
     return journal
+
+
+def reopen(path: Path, data: bytes, partial: bytes, kind: type[Journal] = Journal) -> Journal:
+    """The journal at `path` (which held `data`) open to append, its last line dropped when it
+    was cut short (`partial`: its trial runs again)."""
+    try:
+        file = open(path, "r+b", buffering=0)  # noqa: SIM115 - the Journal closes it
+        file.truncate(len(data) - len(partial))
+        file.seek(0, os.SEEK_END)
+    except OSError as exc:
+        raise JournalError(f"--report: cannot write {path} ({exc.strerror or exc})") from None
+    return kind(path, file)
 
 
 @dataclass
@@ -187,13 +208,9 @@ def resume(path: Path, study: Study) -> Resumed:
     if not lines:
         return Resumed(start(path, study), [], False, False)
     finished = _read(path, lines, study)
-    try:
-        file = open(path, "r+b", buffering=0)  # noqa: SIM115 - the Journal closes it
-        file.truncate(len(data) - len(partial))  # drop a line cut short
-        file.seek(0, os.SEEK_END)
-    except OSError as exc:
-        raise JournalError(f"--report: cannot write {path} ({exc.strerror or exc})") from None
-    return Resumed(Journal(path, file), finished, True, bool(partial))
+    journal = reopen(path, data, partial)
+    journal.held = len(finished)
+    return Resumed(journal, finished, True, bool(partial))
 
 
 def _read(path: Path, lines: list[bytes], study: Study) -> list[TrialResult]:

@@ -32,11 +32,11 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from krlgen.model.cell import Cell, _pydantic_findings
+from krlgen.model.cell import Cell, pydantic_findings
 from krlgen.model.controllers import OPERATING_MODES
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.units import ANGLE, LENGTH, SPEED, TIME, quantity
-from krlgen.model.yaml_source import load_yaml
+from krlgen.model.yaml_source import load_yaml_file
 
 FORMAT = 1  # the `scenario:` key: which layout of the file this is
 SURFACES = ("black_tape", "white_pvc", "coloured_bundle")
@@ -232,16 +232,7 @@ class _File(_Section):
 def load_scenario(path: Path) -> Scenario:
     """The scenario in `path`; InputError naming the file, line and key of what is wrong."""
     name = str(path)
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise InputError([Finding(name, 1, 1, f"cannot be read: {exc.strerror}")]) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        line = raw[: exc.start].count(b"\n") + 1
-        raise InputError([Finding(name, line, 1, "is not UTF-8 text")]) from None
-    data, lines = load_yaml(text, name)
+    data, lines = load_yaml_file(path)
     if not isinstance(data, dict):
         raise InputError(
             [Finding(name, 1, 1, f"must be a mapping with `scenario: {FORMAT}` and its sections")]
@@ -249,7 +240,7 @@ def load_scenario(path: Path) -> Scenario:
     try:
         parsed = _File.model_validate(data)
     except ValidationError as exc:
-        raise InputError(_pydantic_findings(exc, name, lines)) from None
+        raise InputError(pydantic_findings(exc, name, lines)) from None
     cable, operator = parsed.cable, parsed.operator
     fixture = cable.fixture
     found = {k: v for k, v in (("property", parsed.property), ("margin", parsed.margin)) if v}
