@@ -124,10 +124,15 @@ class _Cma:
             self.best, self.stalled = best, 0
         else:
             self.stalled += 1
+        # Every trial of the generation had the same margin (a wide object the size check
+        # refused: the jaws never came near it, whatever the rest): no direction to follow.
+        self.flat = max(margins) - min(margins) < 1e-9
+
+    flat = False
 
     @property
     def spent(self) -> bool:
-        return bool(self.es.stop()) or self.stalled >= STALL_GENERATIONS
+        return bool(self.es.stop()) or self.stalled >= STALL_GENERATIONS or self.flat
 
 
 class Falsifier:
@@ -324,7 +329,9 @@ class Falsifier:
         if previous is None:
             search = _Cma(n, self._best_point(name), seed, default, SIGMA0)
         else:
-            popsize = min(POPSIZE_MAX, previous.popsize * 2)
+            # IPOP: a search that stalled starts again elsewhere with twice the population; one
+            # on a plateau (flat) starts again elsewhere as it was, a wide look around a new point
+            popsize = previous.popsize if previous.flat else min(POPSIZE_MAX, previous.popsize * 2)
             x0 = self._rng.uniform(0.0, 1.0, n)
             search = _Cma(n, x0, seed, popsize, RESTART_SIGMA)
         self._cma[name] = search
