@@ -15,7 +15,7 @@ import math
 from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from krlgen.model.controllers import OPERATING_MODES, PROFILES, STANDARD_MODULES
 from krlgen.model.diagnostics import Finding, InputError
@@ -388,9 +388,25 @@ class Operation(Section):
 WINDOW_MARGIN_MM = 50.0
 
 
+def _ordered(pair: list) -> list:
+    if pair[0] > pair[1]:
+        raise ValueError(f"must be [low, high]: {pair[0]:g} is above {pair[1]:g}")
+    return pair
+
+
 def _range(kind, **limits):
     """A [low, high] pair of quantities of `kind` (units as every key's), low <= high."""
-    return Annotated[list[quantity(kind, **limits)], Field(min_length=2, max_length=2)]
+    return Annotated[
+        list[quantity(kind, **limits)], Field(min_length=2, max_length=2), AfterValidator(_ordered)
+    ]
+
+
+# A [low, high] pair of override percentages, 1..100.
+_Percentages = Annotated[
+    list[Annotated[int, Field(ge=1, le=100)]],
+    Field(min_length=2, max_length=2),
+    AfterValidator(_ordered),
+]
 
 
 class WorkWindow(Section):
@@ -431,16 +447,11 @@ class OperatorEnvelope(Section):
     modes: Annotated[list[Literal[AUTOMATIC_MODES]], Field(min_length=1)] = list(  # type: ignore[valid-type]
         AUTOMATIC_MODES
     )
-    override: Annotated[
-        list[Annotated[int, Field(ge=1, le=100)]], Field(min_length=2, max_length=2)
-    ] = [1, 100]
+    override: _Percentages = [1, 100]
     override_changes: Annotated[int, Field(ge=0, le=5)] = 1
     # What a change may set (default: the override's range): a commissioning at 10..30 % whose
     # operator may turn it up to 100 % at any moment.
-    change_to: (
-        Annotated[list[Annotated[int, Field(ge=1, le=100)]], Field(min_length=2, max_length=2)]
-        | None
-    ) = None
+    change_to: _Percentages | None = None
     stops: Annotated[int, Field(ge=0, le=5)] = 1
     stop_duration: _range(TIME, gt=0, le=60) = [0.2, 2.0]
 
@@ -1115,6 +1126,8 @@ def pydantic_findings(exc: ValidationError, file: str, lines) -> list[Finding]:
             message = "is not a key of this section"
         elif kind in ("model_type", "model_attributes_type", "dict_type"):
             message = "must be a section (a mapping of keys)"
+        elif kind == "value_error":  # a check of ours: its own words
+            message = str(error["ctx"]["error"])
         else:
             message = error["msg"]
             message = message[0].lower() + message[1:] if message else message

@@ -155,3 +155,31 @@ def test_ctrl_c_mid_search_says_how_far_and_resume_finishes_it(sample, run_cli, 
     assert "resumed: 1 trials already done" in resumed.stderr
     whole = run_cli(*search, "--report", tmp_path / "whole")
     assert json.loads(resumed.stdout) == json.loads(whole.stdout)
+
+
+@pytest.mark.parametrize(
+    "envelope, where, message",
+    [
+        ("  operator: {override: [50, 10]}\n", "envelope.operator.override", "50 is above 10"),
+        ("  operator: {override: [0, 100]}\n", "envelope.operator.override.0", "greater than"),
+        ("  v_scan: [0.2 m/s]\n", "envelope.v_scan", "at least 2 items"),
+        (
+            "  objects:\n    - {diameter: [25 mm, 20 mm]}\n",
+            "envelope.objects.0.diameter",
+            "25 is above 20",
+        ),
+        ("  start_tolerance: {y: -5 mm}\n", "envelope.start_tolerance.y", "at least 0 mm"),
+        ("  operator: {modes: [EX]}\n", "envelope.operator.modes.0", "T1"),
+    ],
+)
+def test_a_bad_envelope_is_refused_at_its_line(
+    run_cli, tmp_path, sample_text, envelope, where, message
+):
+    cell = tmp_path / "cell.yaml"
+    cell.write_text(sample_text + "\nenvelope:\n" + envelope)
+    line = sample_text.count("\n") + 2 + envelope.count("\n")  # the envelope's last line
+    result = run_cli("build", cell, "-o", tmp_path / "KRC")
+    assert exit_code_of(result) == 2
+    finding = next(f for f in result.stderr.splitlines() if f": error: {where}: " in f)
+    assert finding.startswith(f"{cell}:{line}:") and message in finding
+    assert not (tmp_path / "KRC").exists()
