@@ -59,13 +59,9 @@ def _properties(ctx, param, values):
 @options.jobs
 @options.scheduler
 @options.as_json
-@click.option(
-    "--report",
-    "report_dir",
-    metavar="DIR",
-    callback=options.report_folder,
-    help="Write the journal (falsify.jsonl, as trials finish), falsify.json and a scenario file "
-    "per property broken (counterexample_<property>.yaml).",
+@options.report(
+    "Write the journal (falsify.jsonl, as trials finish), falsify.json and a scenario file "
+    "per property broken (counterexample_<property>.yaml)."
 )
 @click.option(
     "--resume",

@@ -156,3 +156,8 @@ def report_folder(ctx, param, value):
     except OSError as exc:
         raise click.BadParameter(f"{value}: cannot be written ({exc.strerror or exc})") from None
     return value
+
+
+def report(help: str):
+    """--report DIR: where the command writes its report, checked before anything runs."""
+    return click.option("--report", "report_dir", metavar="DIR", callback=report_folder, help=help)

@@ -28,13 +28,7 @@ from verifier.controller.values import KrlRuntimeError
 @options.cell("The cell to verify against (default: the one the manifest names).")
 @options.seed("Draws the cable's place, shape and surface, and B1's pulses and noise.")
 @options.as_json
-@click.option(
-    "--report",
-    "report_dir",
-    metavar="DIR",
-    callback=options.report_folder,
-    help="Write verdict.json, events.csv, timeline.png and views of the cell (view_*.png).",
-)
+@options.report("Write verdict.json, events.csv, timeline.png and views of the cell (view_*.png).")
 @click.option(
     "--gui",
     is_flag=True,

@@ -13,6 +13,7 @@ import pytest
 
 from support import ROOT, SAMPLES
 from support.cli import HeldCommand, exit_code_of
+from verifier.trial.properties import PROPERTIES
 
 CELLS = ROOT / "tests" / "cells"
 
@@ -41,15 +42,7 @@ def test_json_holds_every_property_and_the_trials(sample, run_cli):
     assert exit_code_of(result) == 0, result.output
     out = json.loads(result.stdout)
     assert out["trials"] == 2 and out["budget"] == 2 and out["strategy"] == "guided"
-    assert set(out["properties"]) == {
-        "no_push",
-        "no_collision",
-        "work_window",
-        "palm_stop",
-        "fits_aperture",
-        "force_limit",
-        "result_agrees",
-    }
+    assert list(out["properties"]) == list(PROPERTIES)  # their names: test_properties.py
     for entry in out["properties"].values():
         assert entry["broken"] is False and entry["counterexample"] is None
         assert entry["smallest_margin"] > 0
