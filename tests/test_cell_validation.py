@@ -121,6 +121,32 @@ BAD_CELLS = [
         "jaw_shape: flat",
     ),
     (
+        "cable diameter in metres, read as mm",
+        "  diameter: 13 mm",
+        "  diameter: 0.018",
+        "cable.diameter",
+        "0.018 mm is no cable form a parallel gripper picks (at least 1 mm); a bare number is "
+        "in mm: did you mean 18 mm (`0.018 m`)?",
+        "  diameter: 0.018",
+    ),
+    (
+        "cable thinner than a millimetre",
+        "  diameter: 13 mm",
+        "  diameter: 0.5 mm",
+        "cable.diameter",
+        "0.5 mm is no cable form a parallel gripper picks (at least 1 mm)",
+        "  diameter: 0.5 mm",
+    ),
+    (
+        "cable wider than the jaws",
+        "  diameter: 13 mm",
+        "  diameter: 21 mm",
+        "cable.diameter",
+        "21 mm does not fit between the jaws (20 mm aperture): the skill would refuse it as too "
+        "large every time; at most 20 mm",
+        "  diameter: 21 mm",
+    ),
+    (
         "delta_s_max not below the aperture",
         "delta_s_max: 15 mm",
         "delta_s_max: 20 mm",

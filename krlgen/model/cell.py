@@ -384,6 +384,9 @@ class Operation(Section):
     stops: list[OperatorStop] = Field(default_factory=list)
 
 
+# The thinnest cable form a build accepts (mm): below it the diameter is a unit slip.
+CABLE_DIAMETER_MIN_MM = 1.0
+
 # The default work window's margin around the region the skill moves in (Cell.window_box).
 WINDOW_MARGIN_MM = 50.0
 
@@ -893,6 +896,29 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
             f"{cell.jaw_reach:g} mm ahead of B1's lens, so the rescan would sweep them through "
             f"a {cell.cable.diameter:g} mm cable that hung just beyond B1's range "
             f"({b1.range_max:g} mm) in the scan before; at most {cell.safe_rescan_step:g} mm",
+        )
+    # A cable the skill can never pick (issue 29): one no wider than a millimetre is a unit
+    # slip (a bare number is mm: `0.018` for 18 mm builds a hair), one wider than the jaws'
+    # aperture cannot enter them.
+    diameter = cell.cable.diameter
+    if diameter < CABLE_DIAMETER_MIN_MM:
+        meant = diameter * 1000
+        slip = (
+            f"; a bare number is in mm: did you mean {meant:g} mm (`{diameter:g} m`)?"
+            if CABLE_DIAMETER_MIN_MM <= meant <= cell.gripper.aperture
+            else ""
+        )
+        add(
+            ("cable", "diameter"),
+            f"{diameter:g} mm is no cable form a parallel gripper picks (at least "
+            f"{CABLE_DIAMETER_MIN_MM:g} mm){slip}",
+        )
+    elif diameter > cell.gripper.aperture:
+        add(
+            ("cable", "diameter"),
+            f"{diameter:g} mm does not fit between the jaws ({cell.gripper.aperture:g} mm "
+            "aperture): the skill would refuse it as too large every time; at most "
+            f"{cell.gripper.aperture:g} mm",
         )
     if skill.delta_s_max >= cell.gripper.aperture:
         add(
