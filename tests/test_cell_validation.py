@@ -125,8 +125,10 @@ BAD_CELLS = [
         "  diameter: 13 mm",
         "  diameter: 0.018",
         "cable.diameter",
-        "0.018 mm is no cable form a parallel gripper picks (at least 1 mm); a bare number is "
-        "in mm: did you mean 18 mm (`0.018 m`)?",
+        (
+            "0.018 mm is no cable form a parallel gripper picks (at least 1 mm); a bare number "
+            "is in mm: did you mean 18 mm (`0.018 m`)?"
+        ),
         "  diameter: 0.018",
     ),
     (
@@ -142,8 +144,10 @@ BAD_CELLS = [
         "  diameter: 13 mm",
         "  diameter: 21 mm",
         "cable.diameter",
-        "21 mm does not fit between the jaws (20 mm aperture): the skill would refuse it as too "
-        "large every time; at most 20 mm",
+        (
+            "21 mm does not fit between the jaws (20 mm aperture): the skill would refuse it as "
+            "too large every time; at most 20 mm"
+        ),
         "  diameter: 21 mm",
     ),
     (

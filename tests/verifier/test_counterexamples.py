@@ -2,7 +2,7 @@
 them: each counterexample kept as a scenario file (tests/scenarios/), replayed against its test
 cell (tests/cells/falsify_*.yaml). Each test holds today's violation, and shows that the
 defect's own mechanism breaks it (the same trial without it holds). Issue 29 fixes the skill and
-flips them."""
+flips them: (b) is flipped."""
 
 from __future__ import annotations
 
@@ -59,22 +59,21 @@ def test_a_the_rescan_sweeps_the_open_jaws_into_a_cable_b1_never_saw(trees, run_
     assert verdict["program_result_name"] == "RES_NOTHING"
 
 
-def test_b_raising_the_override_during_the_watched_feed_runs_the_cable_into_the_palm(
+def test_b_raising_the_override_during_the_watched_feed_no_longer_runs_the_cable_into_the_palm(
     trees, run_cli
 ):
+    """Issue 29, item 3: the guard is timed at the programmed velocity, not at the override the
+    motion started with. Before, this counterexample (T1 at 30 %, raised to 92 % during the
+    feed) ran the 17.8 mm cable into the palm (margin -0.151 mm); now the palm stays off."""
     from verifier.trial.scenario import load_scenario
 
     path = SCENARIOS / "b_override_palm_stop.yaml"
-    code, _, props = replayed(run_cli, trees["b_override"], path)
-    assert code == 1
-    assert props["palm_stop"]["held"] is False
-    assert props["palm_stop"]["why"].startswith("the cable reached the palm")
+    _, _, props = replayed(run_cli, trees["b_override"], path)
+    assert props["palm_stop"]["held"] is True, props["palm_stop"]
+    assert props["palm_stop"]["margin"] > 1.0
     scenario = load_scenario(path)
     assert scenario.mode == "T1" and scenario.override <= 30
-    assert [p for _, p in scenario.override_changes] and scenario.override_changes[0][1] > 30
-    # the same trial with the operator leaving the override alone stops short of the palm
-    untouched = margins_of(trees["b_override"], replace(scenario, override_changes=()))
-    assert untouched["palm_stop"] > 0
+    assert scenario.override_changes and scenario.override_changes[0][1] > 30
 
 
 def test_c_at_v_feed_max_the_feeds_stop_lands_past_the_palm(trees, run_cli):

@@ -189,3 +189,59 @@ def test_latency_compensation_moves_the_measured_middle_back_along_the_motion(tm
         seen = data(controller, "P_SEEN")
         errors[on] = seen["Y"] + CELL.barriers.b1.offset.eta - FIXTURE[1]
     assert abs(errors[True]) < abs(errors[False]) - 2.0
+
+
+def test_an_override_raised_mid_scan_cannot_make_the_too_large_guard_look_too_late(tmp_path):
+    """Issue 29, item 3: the guard is timed at the programmed V. Started at 10 %, raised to
+    100 % just after B1's first edge on a 60 mm object, the scan stops within DS_MAX, the
+    latch, the guard's margin, one cycle and the braking at 100 % (30.6 mm); timed at the
+    starting 10 %, it looked ten times too late and the scan ran on 74 mm."""
+    from verifier.controller.kinematics import tcp_pose
+
+    (tmp_path / "first").mkdir()
+    (tmp_path / "raised").mkdir()
+    sensor = GeometricCell(FIXTURE, diameter=60.0)
+    _, result = run_skill(tmp_path / "first", sensor, v_scan=0.2, override=10)
+    first_edge = next(
+        e["t"]
+        for e in result.events
+        if e["kind"] == "interrupt" and e["number"] == CELL.skill.interrupts.b1_begin
+    )
+    trace = []
+
+    def where(c) -> None:
+        pose = tcp_pose(KR15(), c.main_run.axes, CELL.robot.base.frame, CELL.robot.tool.frame)
+        trace.append((c.time_s, (pose.x, pose.y)))
+
+    sensor = GeometricCell(FIXTURE, diameter=60.0)
+    for rel, content in render_skill(CELL, "cell.yaml").items():
+        (tmp_path / "raised" / Path(rel).name).write_bytes(content)
+    axes = solve(
+        KR15(), CELL.skill.start.frame, CELL.robot.base.frame, CELL.robot.tool.frame, status=2
+    )
+    raised = Controller(
+        load_tree([tmp_path / "raised"]),
+        axes=tuple(axes),
+        override=10,
+        override_changes=((first_edge + 0.05, 100),),
+    )
+    raised.tick_hooks += [sensor, where]
+    ran = raised.run("PICK_DLO", (0.2, 0.1), until_s=120.0)
+    assert ran.status == "ok", ran.error
+    assert data(raised, "PICK_RESULT") == 3  # too large
+    begin = data(raised, "P_BEGIN")
+    eta = CELL.eta
+    travel = max(
+        (xy[0] - begin["X"]) * eta[0] + (xy[1] - begin["Y"]) * eta[1]
+        for t, xy in trace
+        if t >= first_edge
+    )
+    v = 0.2
+    allowed = (
+        data(raised, "DS_MAX")
+        + 1000 * v * 0.012  # the latch: one cycle's travel
+        + v * data(raised, "MARGIN_B1")  # the guard's margin (ms) at V
+        + 1000 * v * 0.012  # the guard's own detection, one cycle
+        + 1000 * v * v / (2 * 2 * CELL.skill.acc_path)  # BRAKE F at twice the path's acceleration
+    )
+    assert 0 < travel <= allowed, (travel, allowed)
