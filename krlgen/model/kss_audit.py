@@ -147,9 +147,9 @@ AUDIT = (
         keys=("$AXIS_ACT",),
     ),
     Audited(
-        "$BASE, $TOOL, $ACC.CP, $VEL.ORI1/2, $POS_ACT, $OV_PRO",
+        "$BASE, $TOOL, $ACC.CP, $VEL.ORI1/2, $POS_ACT",
         "system variable",
-        "the skill's frames and motion settings, the start pose, the guard under the override",
+        "the skill's frames and motion settings, the start pose",
         "[S3], [S4]; [M]: KRL's motion variables on every generation",
         CORE,
     ),
