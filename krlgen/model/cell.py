@@ -748,20 +748,44 @@ def _uncertainty_problems(simulation: Simulation) -> list[tuple[tuple[str, ...],
 
 def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     """What the keys of a cell say together that is wrong, as (key path, message) pairs."""
-    problems: list[tuple[tuple[str, ...], str]] = []
+    problems = list(_uncertainty_problems(cell.simulation))
+    problems += _controller_problems(cell)
+    problems += _io_problems(cell)
+    directions = _direction_problems(cell)
+    problems += directions
+    # eta and xi themselves wrong: what is checked along them cannot be
+    directions_ok = not any(path in _DIRECTION_KEYS for path, _ in directions)
+    problems += _velocity_problems(cell)
+    problems += _barrier_problems(cell)
+    problems += _bundle_problems(cell)
+    problems += _simulation_problems(cell)
+    problems += _fault_problems(cell, directions_ok)
+    problems += _interrupt_problems(cell)
+    # Where the cable hangs against where the skill looks for it.
+    if directions_ok:
+        problems += _scan_geometry_problems(cell)
+        problems += _reach_problems(cell)
+    return problems
 
-    def add(path: tuple[str, ...], message: str) -> None:
-        problems.append((path, message))
 
-    robot, io, skill, b1, b2 = cell.robot, cell.io, cell.skill, cell.barriers.b1, cell.barriers.b2
+_DIRECTION_KEYS = (("skill", "scan_direction"), ("skill", "feed_direction"))
+
+
+class _Problems(list):
+    """(key path, message) pairs, as a check finds them."""
+
+    def add(self, path: tuple[str, ...], message: str) -> None:
+        self.append((path, message))
+
+
+def _controller_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The profile against the controller, and the strings that reach the KRL files."""
+    problems = _Problems()
+    robot, skill = cell.robot, cell.skill
     profile = robot.kss_profile
     facts = PROFILES[profile]
-    model = MODELS[robot.model]
-
-    problems += _uncertainty_problems(cell.simulation)
-
     if PROFILE_OF_CONTROLLER[robot.controller] != profile:
-        add(
+        problems.add(
             ("robot", "kss_profile"),
             f"{profile!r} does not fit the {robot.controller}, whose profile is "
             f"{PROFILE_OF_CONTROLLER[robot.controller]!r}",
@@ -773,14 +797,19 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         None,
     )
     if name_problem:
-        add(("skill", "name"), name_problem)
+        problems.add(("skill", "name"), name_problem)
     for path, text in ((("skill", "comment"), skill.comment), (("cable", "form"), cell.cable.form)):
         try:
             check_krl_text(text)
         except ValueError as exc:
-            add(path, str(exc))
+            problems.add(path, str(exc))
+    return problems
 
-    # I/O.
+
+def _io_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The I/O numbers: each within the profile's, the valves and the inputs each their own."""
+    problems = _Problems()
+    io, profile = cell.io, cell.robot.kss_profile
     for key in (
         "gripper_open_out",
         "gripper_close_out",
@@ -793,9 +822,9 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         direction = "out" if key.endswith("_out") else "in"
         problem = None if number is None else io_problem(number, direction, profile)
         if problem:
-            add(("io", key), problem)
+            problems.add(("io", key), problem)
     if io.gripper_open_out == io.gripper_close_out:
-        add(("io", "gripper_close_out"), "is the same output as gripper_open_out")
+        problems.add(("io", "gripper_close_out"), "is the same output as gripper_open_out")
     inputs = {
         "b1_in": io.b1_in,
         "b2_in": io.b2_in,
@@ -807,13 +836,18 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         if number is None:
             continue
         if number in seen:
-            add(("io", key), f"is the same input as {seen[number]} ($IN[{number}])")
+            problems.add(("io", key), f"is the same input as {seen[number]} ($IN[{number}])")
         seen.setdefault(number, key)
+    return problems
 
-    # Frames and directions.
+
+def _direction_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The base frame, eta and xi, and the start pose's jaws against them."""
+    problems = _Problems()
+    robot, skill = cell.robot, cell.skill
     base = robot.base
     if abs(math.remainder(base.b, 360.0)) > 0.01 or abs(math.remainder(base.c, 360.0)) > 0.01:
-        add(
+        problems.add(
             ("robot", "base"),
             "b and c must be 0: the skill turns the gripper about "
             "the base's Z axis, which must stand vertical",
@@ -822,14 +856,14 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
     for key in ("scan_direction", "feed_direction"):
         v = getattr(skill, key)
         if math.sqrt(sum(c * c for c in v)) < 1e-9:
-            add(("skill", key), "is the zero vector")
+            problems.add(("skill", key), "is the zero vector")
             directions_ok = False
         elif abs(_unit(v)[2]) > 1e-6:
-            add(("skill", key), "must be horizontal (z = 0 in the base frame)")
+            problems.add(("skill", key), "must be horizontal (z = 0 in the base frame)")
             directions_ok = False
     if directions_ok and abs(_dot(cell.eta, cell.xi)) > 1e-3:
         angle = math.degrees(math.acos(max(-1.0, min(1.0, _dot(cell.eta, cell.xi)))))
-        add(
+        problems.add(
             ("skill", "feed_direction"),
             f"must be perpendicular to scan_direction, the two are {angle:.1f} deg apart",
         )
@@ -840,57 +874,70 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         closing = rotate(start_rot, (0.0, 1.0, 0.0))
         off = math.degrees(math.acos(max(-1.0, min(1.0, _dot(approach, cell.xi)))))
         if off > 1.0:
-            add(
+            problems.add(
                 ("skill", "start"),
                 f"turns the TCP's Z axis {off:.1f} deg away from "
                 "feed_direction; at the start the jaws must point along the feed",
             )
         elif abs(_dot(closing, cell.eta)) < math.cos(math.radians(1.0)):
-            add(
+            problems.add(
                 ("skill", "start"),
                 "must close the jaws along scan_direction (the TCP's Y axis along it)",
             )
+    return problems
 
-    # Velocities.
+
+def _velocity_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The velocities against the robot's path limit and V_FEED_MAX."""
+    problems = _Problems()
+    skill, model = cell.skill, MODELS[cell.robot.model]
     for key in ("v_scan", "v_feed", "v_move"):
         v = getattr(skill, key)
         if v > model.v_path_max:
-            add(
+            problems.add(
                 ("skill", key),
                 f"{v:g} m/s is more than the {model.name} moves on a "
                 f"path ({model.v_path_max:g} m/s)",
             )
 
     if cell.v_feed_max <= 0:
-        add(
+        problems.add(
             ("barriers", "b2", "offset_xi"),
             f"B2's beam stands {cell.palm_distance:g} mm before the palm, no more than the "
             f"cable's {cell.cable.diameter:g} mm: the cable would reach the palm before B2 "
             "could see it pass",
         )
     elif skill.v_feed > cell.v_feed_max + 1e-9:
-        add(
+        problems.add(
             ("skill", "v_feed"),
             f"{skill.v_feed:g} m/s is too fast to stop the cable short of the palm: "
             f"{cell.palm_distance:g} mm behind B2's beam, the {cell.cable.diameter:g} mm "
             f"cable leaves {cell.palm_distance - cell.cable.diameter:g} mm for B2's delay "
             f"and BRAKE F at acc_path; at most {cell.v_feed_max:g} m/s",
         )
+    return problems
 
-    # The barriers and the skill's limits.
+
+def _barrier_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The barriers and the skill's limits: B1's range, the rescan step, the cable against the
+    jaws, B2's beam, the feed's length, the guard's timer."""
+    problems = _Problems()
+    skill, b1, b2 = cell.skill, cell.barriers.b1, cell.barriers.b2
+    profile = cell.robot.kss_profile
+    facts = PROFILES[profile]
     if b1.range_min >= b1.range_max:
-        add(
+        problems.add(
             ("barriers", "b1", "range_min"),
             f"{b1.range_min:g} mm is not below range_max {b1.range_max:g} mm",
         )
     elif cell.d_max > b1.range_max - b1.range_min + 1e-9:
-        add(
+        problems.add(
             ("skill", "d_max"),
             f"{cell.d_max:g} mm is more than B1's range {b1.range_min:g}..{b1.range_max:g} mm "
             "covers: a rescan would leave a strip the barrier never sees",
         )
     elif cell.d_max > cell.safe_rescan_step + 1e-9:
-        add(
+        problems.add(
             ("skill", "d_max"),
             f"{cell.d_max:g} mm is too long a rescan step: the jaw tips reach "
             f"{cell.jaw_reach:g} mm ahead of B1's lens, so the rescan would sweep them through "
@@ -908,27 +955,27 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
             if CABLE_DIAMETER_MIN_MM <= meant <= cell.gripper.aperture
             else ""
         )
-        add(
+        problems.add(
             ("cable", "diameter"),
             f"{diameter:g} mm is no cable form a parallel gripper picks (at least "
             f"{CABLE_DIAMETER_MIN_MM:g} mm){slip}",
         )
     elif diameter > cell.gripper.aperture:
-        add(
+        problems.add(
             ("cable", "diameter"),
             f"{diameter:g} mm does not fit between the jaws ({cell.gripper.aperture:g} mm "
             "aperture): the skill would refuse it as too large every time; at most "
             f"{cell.gripper.aperture:g} mm",
         )
     if skill.delta_s_max >= cell.gripper.aperture:
-        add(
+        problems.add(
             ("skill", "delta_s_max"),
             f"{skill.delta_s_max:g} mm must be smaller than the jaw aperture "
             f"{cell.gripper.aperture:g} mm, or a too large object would be gripped",
         )
     half_depth = cell.gripper.jaw_depth / 2
     if not -half_depth < b2.offset_xi < half_depth:
-        add(
+        problems.add(
             ("barriers", "b2", "offset_xi"),
             f"{b2.offset_xi:g} mm puts B2's beam outside the jaws, which reach from the palm "
             f"({-half_depth:g} mm) to the tips ({half_depth:g} mm, gripper.jaw_depth / 2 "
@@ -937,24 +984,31 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         )
     reach_needed = b1.range_max + b1.offset.xi - b2.offset_xi + skill.delta_s_max
     if skill.max_feed_length < reach_needed:
-        add(
+        problems.add(
             ("skill", "max_feed_length"),
             f"{skill.max_feed_length:g} mm is too short: B2 must be able to pass a "
             f"cable at the far end of B1's range, {reach_needed:g} mm away",
         )
     if skill.guard_timer > facts.timers:
-        add(
+        problems.add(
             ("skill", "guard_timer"),
             f"$TIMER[{skill.guard_timer}] does not exist "
             f"on profile {profile} ({facts.timers} timers)",
         )
+    return problems
 
+
+def _bundle_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """A bundle's wires: their diameter, and that they fit side by side in it."""
+    problems = _Problems()
     cable = cell.cable
     if cable.wires > 1:
         if cable.wire_diameter is None:
-            add(("cable", "wires"), f"a bundle of {cable.wires} wires needs cable.wire_diameter")
+            problems.add(
+                ("cable", "wires"), f"a bundle of {cable.wires} wires needs cable.wire_diameter"
+            )
         elif cable.wire_diameter >= cable.diameter:
-            add(
+            problems.add(
                 ("cable", "wire_diameter"),
                 f"{cable.wire_diameter:g} mm: a single wire must be thinner than the "
                 f"{cable.diameter:g} mm bundle",
@@ -962,60 +1016,65 @@ def consistency_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
         else:
             ring = (cable.diameter - cable.wire_diameter) / 2
             if _ring_capacity(ring, cable.wire_diameter) < cable.wires:
-                add(
+                problems.add(
                     ("cable", "wires"),
                     f"{cable.wires} wires of {cable.wire_diameter:g} mm do not fit side by side "
                     f"in a {cable.diameter:g} mm bundle (at most "
                     f"{_ring_capacity(ring, cable.wire_diameter)})",
                 )
+    return problems
 
+
+def _simulation_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The physical cell's parameters that contradict each other."""
+    problems = _Problems()
     sim = cell.simulation
     if (
         "pulse_period" in sim.b1.model_fields_set
         and sim.b1.pulses * sim.b1.pulse_period > cell.barriers.b1.response_time + 1e-9
     ):
-        add(
+        problems.add(
             ("simulation", "b1", "pulse_period"),
             f"{sim.b1.pulses} pulses of {sim.b1.pulse_period * 1000:g} ms take longer than "
             f"B1's response time of {cell.barriers.b1.response_time * 1000:g} ms",
         )
     if sim.b1.spot_diameter_far < sim.b1.spot_diameter_lens:
-        add(
+        problems.add(
             ("simulation", "b1", "spot_diameter_far"),
             f"{sim.b1.spot_diameter_far:g} mm is smaller than the spot at the lens "
             f"({sim.b1.spot_diameter_lens:g} mm): a diffuse sensor's beam diverges",
         )
     if sim.b2.blocked_share_off >= sim.b2.blocked_share_on:
-        add(
+        problems.add(
             ("simulation", "b2", "blocked_share_off"),
             f"{sim.b2.blocked_share_off:g} must be "
             f"below blocked_share_on {sim.b2.blocked_share_on:g} (the hysteresis)",
         )
-    problems += _fault_problems(cell, directions_ok)
+    return problems
 
-    # Interrupts.
+
+def _interrupt_problems(cell: Cell) -> list[tuple[tuple[str, ...], str]]:
+    """The interrupt numbers: each the profile's, each used once, each end after its begin."""
+    problems = _Problems()
+    skill = cell.skill
+    facts = PROFILES[cell.robot.kss_profile]
     numbers: dict[int, str] = {}
     for key, number in skill.interrupts.model_dump().items():
         problem = facts.interrupt_problem(number)
         if problem:
-            add(("skill", "interrupts", key), problem)
+            problems.add(("skill", "interrupts", key), problem)
         elif number in numbers:
-            add(("skill", "interrupts", key), f"{number} is used by {numbers[number]} too")
+            problems.add(("skill", "interrupts", key), f"{number} is used by {numbers[number]} too")
         numbers.setdefault(number, key)
     for barrier in ("b1", "b2"):
         begin = getattr(skill.interrupts, f"{barrier}_begin")
         end = getattr(skill.interrupts, f"{barrier}_end")
         if begin > end:
-            add(
+            problems.add(
                 ("skill", "interrupts", f"{barrier}_end"),
                 f"{end} has a higher priority than {barrier}_begin ({begin}); the "
                 "begin handler must run first, so give it the smaller number",
             )
-
-    # Where the cable hangs against where the skill looks for it.
-    if directions_ok:
-        problems += _scan_geometry_problems(cell)
-        problems += _reach_problems(cell)
     return problems
 
 
