@@ -9,6 +9,7 @@ import os
 import signal
 import sys
 from pathlib import Path
+from typing import NoReturn
 
 import click
 
@@ -90,7 +91,7 @@ def command(
     from verifier.experiments import falsify_trials
     from verifier.experiments.falsify import SEARCHED, Falsifier, search
     from verifier.experiments.journal import JournalError
-    from verifier.experiments.sweep import Terminated, _terminated
+    from verifier.experiments.sweep import Terminated, sigterm_raises
     from verifier.trial.verify import locate
 
     if resume and not report_dir:
@@ -115,15 +116,7 @@ def command(
     journal, done = None, {}
     if report_dir:
         head = falsify_trials.header(cell, folder, seed, budget, strategy, searched)
-        path = Path(report_dir) / falsify_trials.JOURNAL
-        try:
-            if resume:
-                journal, done = falsify_trials.resume_journal(path, head)
-                click.echo(f"resumed: {len(done)} trials already done ({path})", err=True)
-            else:
-                journal = falsify_trials.start_journal(path, head)
-        except JournalError as exc:
-            fail(f"krlgen falsify: {exc}")
+        journal, done = _opened_journal(Path(report_dir), head, resume)
     show = not as_json and sys.stderr.isatty()
     count = [0]
 
@@ -137,11 +130,7 @@ def command(
 
     address = scheduler_of("falsify", jobs, scheduler)
     try:
-        previous = signal.signal(signal.SIGTERM, _terminated)
-    except ValueError:  # not the main thread
-        previous = None
-    try:
-        with cluster("falsify", address) as client:
+        with sigterm_raises(), cluster("falsify", address) as client:
             local = 1 if client is not None else min(jobs or os.cpu_count() or 1, budget)
             runner = falsify_trials.Runner(cell, folder, local, client, journal, done, arrived)
             with runner:
@@ -151,16 +140,8 @@ def command(
     except (KeyboardInterrupt, Terminated) as exc:
         if show:
             sys.stderr.write("\n")
-        code = exc.code if isinstance(exc, SystemExit) else 128 + signal.SIGINT
-        done, how = count[0], ""
-        if journal is not None:  # what the journal holds, the line being written counted
-            done = journal.held
-            how = f"; they are in {journal.path}: the same command with --resume goes on from there"
-        click.echo(f"krlgen falsify: interrupted after {done} trials{how}", err=True)
-        end(code)
+        _interrupted(exc, count[0], journal)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
         if journal is not None:
             journal.close()
     if show:
@@ -172,31 +153,59 @@ def command(
         for line in report_lines(report, krc, report_dir):
             click.echo(line)
 
-    def write() -> None:
-        from verifier.trial.scenario import write_scenario
-
-        out = Path(report_dir)
-        for name, finding in report.findings.items():
-            if finding.counterexample is not None:
-                write_scenario(
-                    out / f"counterexample_{name}.yaml",
-                    _found(finding),
-                    _comment(finding, krc, out),
-                )
-        (out / "falsify.json").write_text(json.dumps(document, indent=1) + "\n")
-
-    written(report_dir, write)
+    written(report_dir, lambda: _write_report(Path(report_dir), report, document, krc))
     finish(passed=not any(f.broken for f in report.findings.values()))
+
+
+def _opened_journal(folder: Path, head: dict, resume: bool) -> tuple:
+    """The search's journal in the report folder and the trials it holds: a new one, or with
+    `resume` the one there reopened. Another search's journal ends the command, exit 2."""
+    from verifier.experiments import falsify_trials
+    from verifier.experiments.journal import JournalError
+
+    path = folder / falsify_trials.JOURNAL
+    try:
+        if not resume:
+            return falsify_trials.start_journal(path, head), {}
+        journal, done = falsify_trials.resume_journal(path, head)
+    except JournalError as exc:
+        fail(f"krlgen falsify: {exc}")
+    click.echo(f"resumed: {len(done)} trials already done ({path})", err=True)
+    return journal, done
+
+
+def _interrupted(exc: BaseException, count: int, journal) -> NoReturn:
+    """Ctrl-C or SIGTERM ended the search: say how far it got (what the journal holds, the line
+    being written counted) and how to go on; exit 130 or 143."""
+    code = exc.code if isinstance(exc, SystemExit) else 128 + signal.SIGINT
+    how = ""
+    if journal is not None:
+        count = journal.held
+        how = f"; they are in {journal.path}: the same command with --resume goes on from there"
+    click.echo(f"krlgen falsify: interrupted after {count} trials{how}", err=True)
+    end(code)
+
+
+def _write_report(out: Path, report, document: dict, krc: str) -> None:
+    """A scenario file per counterexample, and falsify.json."""
+    from verifier.trial.scenario import write_scenario
+
+    for name, finding in report.findings.items():
+        if finding.counterexample is not None:
+            write_scenario(
+                out / f"counterexample_{name}.yaml", _found(finding), _comment(finding, krc, out)
+            )
+    (out / "falsify.json").write_text(json.dumps(document, indent=1) + "\n")
 
 
 def _found(finding):
     """The counterexample's scenario with what was found written in it, for the reader."""
     from dataclasses import replace
 
-    tried = finding.counterexample
-    margin = tried.result.margins[finding.name]
     from verifier.trial.properties import PROPERTIES
 
+    tried = finding.counterexample
+    margin = tried.result.margins[finding.name]
     unit = PROPERTIES[finding.name].unit
     return replace(
         tried.scenario,

@@ -55,7 +55,7 @@ class Watched:
 
     cable: dict[str, Nearest]  # "jaws", "palm", "arm": the closest each came to the cable
     palm_after_b2: Nearest  # the palm's clearance to the cable from B2's first edge on
-    static: Nearest  # the robot and the gripper to the gallows, its post and its fixture
+    static: Nearest  # the robot and the gripper to the gallows (its beam over the fixture)
     window: Nearest  # the TCP's distance inside the work window (negative: outside)
     closings: list[Closing]
     # Each physics step's touch of the cable by a part that must not touch it: (t, part
@@ -94,7 +94,7 @@ class SafetyWatch:
     def __init__(self, sim, cell: Cell):
         self.sim = sim
         self.cell = cell
-        lo, hi = work_window(cell)
+        lo, hi = cell.window_box
         self._lo, self._hi = np.array(lo), np.array(hi)
         self._base_inv = np.linalg.inv(sim._base)
         self.cable = {part: Nearest(NEAR_MM) for part in ("jaws", "palm", "arm")}
@@ -107,7 +107,7 @@ class SafetyWatch:
         self._axes = None
         self._cable_bound = 0.0  # a lower bound of the robot's clearance to the cable (mm)
         self._static_bound = 0.0  # ... to the gallows
-        self._statics = [b for b in (getattr(sim, "static_bodies", None) or [sim.gallows])]
+        self._b2_first_s: float | None = None  # B2's first physical edge, once it came
 
     def __call__(self, controller) -> None:
         sim = self.sim
@@ -165,9 +165,8 @@ class SafetyWatch:
         sim = self.sim
         nearest = NEAR_STATIC_MM
         for body in (sim.gripper.body, sim.arm.body):
-            for static in self._statics:
-                for point in sim.client.getClosestPoints(body, static, NEAR_STATIC_MM * MM):
-                    nearest = min(nearest, point[8] / MM)
+            for point in sim.client.getClosestPoints(body, sim.gallows, NEAR_STATIC_MM * MM):
+                nearest = min(nearest, point[8] / MM)
         self.static.take(nearest, now, where)
         return nearest
 
@@ -190,10 +189,12 @@ class SafetyWatch:
         return Closing(now, between, width, where)
 
     def _b2_first(self) -> float | None:
-        for barrier, t, detects in self.sim.switches:
-            if barrier == "B2" and detects:
-                return t
-        return None
+        if self._b2_first_s is None:  # the switches only grow: once found, it stays
+            self._b2_first_s = next(
+                (t for barrier, t, detects in self.sim.switches if barrier == "B2" and detects),
+                None,
+            )
+        return self._b2_first_s
 
     def finish(self, controller) -> Watched:
         """What the trial showed, once the program has ended (and the jaws settled)."""
@@ -210,9 +211,3 @@ class SafetyWatch:
             dt_s=sim.physics.dt_s,
             lines=self.lines,
         )
-
-
-def work_window(cell: Cell) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """The work window's low and high corners in $BASE (mm): the cell file's, or by default the
-    box the skill is made to move in from its taught start pose (Cell.work_window)."""
-    return cell.window_box

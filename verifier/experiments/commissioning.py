@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from krlgen.model.cell import Cell
+from verifier.trial.properties import broken_names
 
 # (mode, override %): the order a program is brought into service in.
 STAGES = (("T1", 10), ("T1", 100), ("AUT", 100))
@@ -37,7 +38,7 @@ class Stage:
     @property
     def broken(self) -> list[str]:
         """The safety properties the stage broke (docs/properties.md)."""
-        return [p.name for p in self.verdict.properties if not p.held]
+        return broken_names(self.verdict.properties)
 
     def as_json(self) -> dict:
         return {

@@ -130,9 +130,6 @@ class Space:
     def n(self) -> int:
         return len(self.dims)
 
-    def names(self) -> list[str]:
-        return [d.name for d in self.dims]
-
     def _get(self, u: np.ndarray, name: str, default=None):
         n = self.index.get(name)
         return default if n is None else self.dims[n].value(u[n])

@@ -177,18 +177,15 @@ class Falsifier:
         the report once the budget is spent or every property searched for is broken."""
         # Both strategies start with the nominal cell: its length sets the operator's horizon
         # (envelope.Space.horizon_s), so that the two search the same envelope.
-        self._pending = 0
-        yield from self._run([self._point("nominal", self.space.nominal())])
+        yield from self._run(self._batch([("nominal", self.space.nominal())]))
         if self.strategy == "uniform":
             while self._left() and not self._all_broken():
-                self._pending = 0
                 size = min(self._left(), UNIFORM_BATCH)
-                yield from self._run([self._uniform() for _ in range(size)])
+                yield from self._run(self._batch([self._uniform() for _ in range(size)]))
         else:
-            self._pending = 0
-            first = [self._point("edge", u) for u in self._edges()]
+            first = [("edge", u) for u in self._edges()]
             first += [self._uniform() for _ in range(self._initial_uniform())]
-            yield from self._run(first[: self._left()])
+            yield from self._run(self._batch(first[: self._left()]))
             while self._left() and not self._all_broken():
                 batch = self._generation()
                 if not batch:
@@ -255,17 +252,19 @@ class Falsifier:
         # its worst trial is the one to shrink
         return name not in self._cma or self._deepened.get(name, 0) >= self.deepen
 
-    def _point(self, kind: str, u) -> Tried:
-        index = len(self.tried) + self._pending
-        self._pending += 1
-        u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-        scenario = self.space.scenario(u, trial_seed(self.seed, 0, index))
-        return Tried(index, kind, [round(float(x), 6) for x in u], scenario)
+    def _batch(self, points: list[tuple[str, np.ndarray]]) -> list[Tried]:
+        """The trials of the next batch, (kind, point of the cube) each: numbered on from the
+        trials run, each with its number's seed."""
+        batch = []
+        for k, (kind, u) in enumerate(points):
+            index = len(self.tried) + k
+            u = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+            scenario = self.space.scenario(u, trial_seed(self.seed, 0, index))
+            batch.append(Tried(index, kind, [round(float(x), 6) for x in u], scenario))
+        return batch
 
-    _pending = 0
-
-    def _uniform(self) -> Tried:
-        return self._point("uniform", self._rng.uniform(0.0, 1.0, self.space.n))
+    def _uniform(self) -> tuple[str, np.ndarray]:
+        return "uniform", self._rng.uniform(0.0, 1.0, self.space.n)
 
     def _initial_uniform(self) -> int:
         return max(4, round(INITIAL_UNIFORM * self.budget))
@@ -297,8 +296,7 @@ class Falsifier:
 
     def _generation(self) -> list[Tried]:
         """One generation of each unbroken property's CMA-ES, and the uniform share."""
-        self._pending = 0
-        batch: list[Tried] = []
+        points: list[tuple[str, np.ndarray]] = []
         for k, name in enumerate(self.properties):
             if self._done(name):
                 continue
@@ -307,18 +305,13 @@ class Falsifier:
                 self._deepened[name] = self._deepened.get(name, 0) + 1
             elif search is None or search.spent:
                 search = self._restart(name, k, search)
-            for x in search.ask():
-                batch.append(self._point(f"cma:{name}", x))
-        uniform = math.ceil(len(batch) * UNIFORM_SHARE / (1 - UNIFORM_SHARE))
-        batch += [self._uniform() for _ in range(uniform)]
+            points += [(f"cma:{name}", x) for x in search.ask()]
+        uniform = math.ceil(len(points) * UNIFORM_SHARE / (1 - UNIFORM_SHARE))
+        points += [self._uniform() for _ in range(uniform)]
         left = self._left()
-        if len(batch) > left:  # the last batch: what the budget allows, uniform draws only
-            self._pending = 0
-            batch = [self._uniform() for _ in range(left)]
-            self._cma_asked = False
-        else:
-            self._cma_asked = True
-        return batch
+        if len(points) > left:  # the last batch: what the budget allows, uniform draws only
+            points = [self._uniform() for _ in range(left)]
+        return self._batch(points)
 
     def _restart(self, name: str, k: int, previous: _Cma | None) -> _Cma:
         n = self.space.n
@@ -338,8 +331,7 @@ class Falsifier:
         return search
 
     def _tell(self, batch: list[Tried], results: list) -> None:
-        if not self._cma_asked:
-            return
+        """Each search's margins of its generation (a last batch of uniform draws has none)."""
         for name, search in self._cma.items():
             mine = [t for t in batch if t.kind == f"cma:{name}"]
             if not mine:

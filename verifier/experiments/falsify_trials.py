@@ -12,7 +12,6 @@ and takes those the journal holds from it (checking that each is the trial it as
 from __future__ import annotations
 
 import json
-import traceback
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
@@ -69,9 +68,9 @@ def run_scenario(job: ScenarioJob) -> Margins:
     try:
         verdict = trial(job.cell, folder, job.scenario.seed, scenario=job.scenario)
     except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the search
-        last = traceback.extract_tb(exc.__traceback__)[-1]
-        where = f"{Path(last.filename).name}:{last.lineno}"
-        return Margins(None, crash=f"{type(exc).__name__}: {exc} ({where})")
+        from verifier.experiments.sweep import crash_text
+
+        return Margins(None, crash=crash_text(exc))
     props = verdict.properties
     return Margins(
         margins={p.name: p.margin for p in props},

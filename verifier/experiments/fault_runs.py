@@ -4,12 +4,12 @@ and which results it demands)."""
 
 from __future__ import annotations
 
-import traceback
 from dataclasses import dataclass
 from pathlib import Path
 
 from krlgen.model.cell import FAULT_NAMES, Cell
 from verifier.trial.faults import Fault, StuckValve, faults_for
+from verifier.trial.properties import broken_names
 from verifier.trial.verdict import Verdict
 
 
@@ -68,7 +68,7 @@ class FaultTrial:
     @property
     def broken(self) -> list[str]:
         """The safety properties the trial broke (docs/properties.md)."""
-        return [p.name for p in self.verdict.properties if not p.held] if self.verdict else []
+        return broken_names(self.verdict.properties) if self.verdict else []
 
 
 def run_every_fault(
@@ -92,9 +92,9 @@ def fault_trial(cell: Cell, folder: Path, seed: int, name: str, **trial_options)
     try:
         verdict = trial(cell, folder, seed, faults=faults, **trial_options)
     except Exception as exc:  # noqa: BLE001 - one crashing trial must not end the others
-        last = traceback.extract_tb(exc.__traceback__)[-1]
-        where = f"{Path(last.filename).name}:{last.lineno}"
-        why = f"the trial crashed: {type(exc).__name__}: {exc} ({where})"
+        from verifier.experiments.sweep import crash_text
+
+        why = f"the trial crashed: {crash_text(exc)}"
         return FaultTrial(name, None, tuple(faults[0].expected), False, why)
     handled, why = judge(faults, verdict, cell)
     return FaultTrial(name, verdict, tuple(faults[0].expected), handled, why)

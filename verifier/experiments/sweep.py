@@ -14,8 +14,9 @@ import os
 import signal
 import sys
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Self
@@ -249,6 +250,12 @@ def programs_for(conditions: list[Condition], base: Cell, workdir: Path) -> list
     return notes
 
 
+def crash_text(exc: Exception) -> str:
+    """A crashed trial in one line: the exception and where it was raised (file:line)."""
+    last = traceback.extract_tb(exc.__traceback__)[-1]
+    return f"{type(exc).__name__}: {exc} ({Path(last.filename).name}:{last.lineno})"
+
+
 def run_trial(job: tuple, recorder=None) -> TrialResult:
     """One trial in a worker; a crash of the trial is caught and reported, not raised. The
     faults named in the job get their parameters from the condition's cell; the model's drawn
@@ -264,9 +271,7 @@ def run_trial(job: tuple, recorder=None) -> TrialResult:
         faults = faults_for(cell, fault_names)
         verdict = trial(cell, folder, seed, recorder=recorder, coverage=coverage, faults=faults)
     except Exception as exc:  # noqa: BLE001 - a crashing trial must not end the sweep
-        last = traceback.extract_tb(exc.__traceback__)[-1]
-        where = f"{Path(last.filename).name}:{last.lineno}"
-        return TrialResult(condition, k, seed, None, crash=f"{type(exc).__name__}: {exc} ({where})")
+        return TrialResult(condition, k, seed, None, crash=crash_text(exc))
     return TrialResult(
         condition,
         k,
@@ -349,24 +354,19 @@ def sweep(
     # SIGTERM ends the sweep like Ctrl-C however its trials run (in this process too: a
     # one-process sweep killed by it left its rebuilt programs' folder behind).
     try:
-        previous = signal.signal(signal.SIGTERM, _terminated)
-    except ValueError:  # not the main thread: leave SIGTERM as it is
-        previous = None
-    try:
-        for job in recorded:
-            arrive(run_trial(job, recorders[job[2]]))
-        if cluster is not None and work:
-            from verifier.experiments.cluster import on_cluster
+        with sigterm_raises():
+            for job in recorded:
+                arrive(run_trial(job, recorders[job[2]]))
+            if cluster is not None and work:
+                from verifier.experiments.cluster import on_cluster
 
-            on_cluster(work, cluster, arrive)
-        elif jobs <= 1:
-            for job in work:
-                arrive(run_trial(job))
-        else:
-            _in_workers(work, jobs, arrive)
+                on_cluster(work, cluster, arrive)
+            elif jobs <= 1:
+                for job in work:
+                    arrive(run_trial(job))
+            else:
+                _in_workers(work, jobs, arrive)
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
         if show:  # the progress bar's line ends, also when the sweep is interrupted
             sys.stderr.write("\n")
     for result in sorted(results, key=lambda r: (r.condition, r.trial)):
@@ -380,6 +380,21 @@ class Terminated(SystemExit):
 
 def _terminated(signum, frame) -> None:
     raise Terminated(128 + signum)
+
+
+@contextmanager
+def sigterm_raises() -> Iterator[None]:
+    """SIGTERM raises Terminated in the block, so that it ends like Ctrl-C, its workers and
+    temporary folders gone (outside the main thread SIGTERM is left as it is)."""
+    try:
+        previous = signal.signal(signal.SIGTERM, _terminated)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        yield
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 def _in_workers(work: list[tuple], jobs: int, arrived: Callable[[TrialResult], None]) -> None:

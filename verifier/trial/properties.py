@@ -104,15 +104,6 @@ def _result(name: str, margin: float, at_s, where, why: str) -> PropertyResult:
     return PropertyResult(name, margin, p.unit, margin > 0, at_s, line_text(where), why)
 
 
-@dataclass(frozen=True)
-class Push:
-    """A part touching the cable with more than PUSH_TOLERANCE_N over FORCE_WINDOW_S."""
-
-    part: str
-    first_s: float  # when its force first went past the tolerance
-    force_n: float  # the largest force over the window
-
-
 def touch_forces(watched, part: str) -> list[tuple[float, float]]:
     """(t, the force of `part` on the cable over the FORCE_WINDOW_S before t) per step it
     touched (a step without a touch counts 0 N in the window)."""
@@ -136,16 +127,6 @@ def _first_or_worst(forces: list[tuple[float, float]]) -> tuple[float, float]:
     if first is None:
         first = next(t for t, f in forces if f == worst)
     return first, worst
-
-
-def pushes(watched) -> dict[str, Push]:
-    """The parts that pushed the cable: their windowed force past PUSH_TOLERANCE_N."""
-    found = {}
-    for part in PARTS:
-        over = [(t, f) for t, f in touch_forces(watched, part) if f > PUSH_TOLERANCE_N]
-        if over:
-            found[part] = Push(part, over[0][0], max(f for _, f in over))
-    return found
 
 
 # A touch is a push once its force over FORCE_WINDOW_S exceeds this: a jaw grazing the cable on
@@ -316,8 +297,9 @@ def _source_lines(file: str, stamp: int | None) -> list[str]:
         return []
 
 
-def broken(results: list[PropertyResult]) -> list[PropertyResult]:
-    return [r for r in results if not r.held]
+def broken_names(results: list[PropertyResult]) -> list[str]:
+    """The properties `results` broke, by name."""
+    return [r.name for r in results if not r.held]
 
 
 def margin_text(result: PropertyResult) -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 from krlgen.model.diagnostics import Finding, InputError
 from krlgen.model.yaml_source import line_of, load_yaml
@@ -77,90 +78,40 @@ def load_stimulus(path: Path) -> list[Stimulus | OperatorEvent | OverrideChange]
                 )
             ]
         )
-    out = []
-    for n, entry in enumerate(data):
-        where = line_of(lines, (n,))
-        keys = set(entry) if isinstance(entry, dict) else None
-        operator = keys == {"at", "operator"}
-        override = keys == {"at", "override"}
-        if keys != {"at", "input", "value"} and not operator and not override:
-            raise InputError(
-                [
-                    Finding(
-                        name,
-                        *where,
-                        "each entry needs exactly the keys at, input, value (or at, operator; "
-                        "or at, override)",
-                        f"[{n}]",
-                    )
-                ]
-            )
-        at = entry["at"]
-        if not _is_time(at):
-            raise InputError(
-                [
-                    Finding(
-                        name,
-                        *line_of(lines, (n, "at")),
-                        f"must be a finite time in s, 0 or more, got {_short(at)}",
-                        f"[{n}].at",
-                    )
-                ]
-            )
-        if operator:
-            if entry["operator"] not in ("stop", "start"):
-                raise InputError(
-                    [
-                        Finding(
-                            name,
-                            *line_of(lines, (n, "operator")),
-                            f"must be stop or start, got {entry['operator']!r}",
-                            f"[{n}].operator",
-                        )
-                    ]
-                )
-            out.append(OperatorEvent(float(at), entry["operator"] == "stop"))
-            continue
-        if override:
-            percent = entry["override"]
-            if isinstance(percent, bool) or not isinstance(percent, int) or not 0 <= percent <= 100:
-                raise InputError(
-                    [
-                        Finding(
-                            name,
-                            *line_of(lines, (n, "override")),
-                            f"must be a whole percentage 0..100, got {_short(percent)}",
-                            f"[{n}].override",
-                        )
-                    ]
-                )
-            out.append(OverrideChange(float(at), percent))
-            continue
-        index, value = entry["input"], entry["value"]
-        if isinstance(index, bool) or not isinstance(index, int) or index < 1:
-            raise InputError(
-                [
-                    Finding(
-                        name,
-                        *line_of(lines, (n, "input")),
-                        f"must be an input number ($IN[N]), got {index!r}",
-                        f"[{n}].input",
-                    )
-                ]
-            )
-        if not isinstance(value, bool):
-            raise InputError(
-                [
-                    Finding(
-                        name,
-                        *line_of(lines, (n, "value")),
-                        f"must be true or false, got {value!r}",
-                        f"[{n}].value",
-                    )
-                ]
-            )
-        out.append(Stimulus(float(at), index, value))
-    return out
+    return [_entry(entry, n, name, lines) for n, entry in enumerate(data)]
+
+
+def _entry(entry, n: int, name: str, lines) -> Stimulus | OperatorEvent | OverrideChange:
+    """Entry `n` of the stimulus file `name`; InputError at its line for a bad one."""
+
+    def bad(key: str | None, message: str) -> NoReturn:
+        where = line_of(lines, (n,) if key is None else (n, key))
+        raise InputError([Finding(name, *where, message, f"[{n}]" + (f".{key}" if key else ""))])
+
+    keys = set(entry) if isinstance(entry, dict) else None
+    if keys not in ({"at", "input", "value"}, {"at", "operator"}, {"at", "override"}):
+        bad(
+            None,
+            "each entry needs exactly the keys at, input, value (or at, operator; or at, override)",
+        )
+    at = entry["at"]
+    if not _is_time(at):
+        bad("at", f"must be a finite time in s, 0 or more, got {_short(at)}")
+    if "operator" in keys:
+        if entry["operator"] not in ("stop", "start"):
+            bad("operator", f"must be stop or start, got {entry['operator']!r}")
+        return OperatorEvent(float(at), entry["operator"] == "stop")
+    if "override" in keys:
+        percent = entry["override"]
+        if isinstance(percent, bool) or not isinstance(percent, int) or not 0 <= percent <= 100:
+            bad("override", f"must be a whole percentage 0..100, got {_short(percent)}")
+        return OverrideChange(float(at), percent)
+    index, value = entry["input"], entry["value"]
+    if isinstance(index, bool) or not isinstance(index, int) or index < 1:
+        bad("input", f"must be an input number ($IN[N]), got {index!r}")
+    if not isinstance(value, bool):
+        bad("value", f"must be true or false, got {value!r}")
+    return Stimulus(float(at), index, value)
 
 
 def _is_time(value) -> bool:

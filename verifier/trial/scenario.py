@@ -26,7 +26,7 @@ Every section is optional (what it does not give is the cell file's, or the seed
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Literal
 
@@ -271,13 +271,3 @@ def write_scenario(path: Path, scenario: Scenario, comment: str = "") -> None:
     head = "".join(f"# {line}\n" if line else "#\n" for line in comment.splitlines())
     body = yaml.safe_dump(scenario.as_data(), sort_keys=False, default_flow_style=None, width=96)
     path.write_text(head + body, encoding="utf-8")
-
-
-def with_placement(scenario: Scenario, fixture_mm, bend_deg: float, heading_deg: float) -> Scenario:
-    """`scenario` with the cable's placement given."""
-    return replace(
-        scenario,
-        fixture_mm=tuple(float(v) for v in fixture_mm),
-        bend_deg=float(bend_deg),
-        bend_heading_deg=float(heading_deg),
-    )
