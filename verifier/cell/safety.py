@@ -24,6 +24,10 @@ MM = 0.001
 # exactly: the margins say "at least" (a search needs the near misses, not the far ones).
 NEAR_MM = 40.0
 NEAR_STATIC_MM = 100.0
+# The clearances are asked this far (twice the bound): the answer says how far the robot may
+# travel before it could come within the bound, so that a tick in between need not ask. (Asked
+# only as far as the bound, every answer was "at least the bound" and every tick asked again.)
+ASKED_MM = 2 * NEAR_MM
 
 
 @dataclass
@@ -140,34 +144,38 @@ class SafetyWatch:
         self.window.take(inside, now, where)
 
     def _near_cable(self, now: float, where) -> float:
-        """The parts' clearances to the cable now (at most NEAR_MM each); the smallest."""
+        """The parts' clearances to the cable now (each taken up to NEAR_MM); the smallest of
+        any link of the robot and the gripper, up to ASKED_MM."""
         sim = self.sim
         client, cable = sim.client, sim.cable.body
         found = {part: NEAR_MM for part in self.cable}
+        nearest = ASKED_MM  # of any link, for when to ask again
         # Closing, the jaws may press on the cable: that is the grasp, not a push.
         open_jaws = not sim.gripper.closing
-        for point in client.getClosestPoints(cable, sim.gripper.body, NEAR_MM * MM):
-            link = point[4]
+        for point in client.getClosestPoints(cable, sim.gripper.body, ASKED_MM * MM):
+            link, mm = point[4], point[8] / MM
+            nearest = min(nearest, mm)
             if link in Gripper.JAWS and open_jaws:
-                found["jaws"] = min(found["jaws"], point[8] / MM)
+                found["jaws"] = min(found["jaws"], mm)
             elif link == Gripper.TCP:
-                found["palm"] = min(found["palm"], point[8] / MM)
-        for point in client.getClosestPoints(cable, sim.arm.body, NEAR_MM * MM):
+                found["palm"] = min(found["palm"], mm)
+        for point in client.getClosestPoints(cable, sim.arm.body, ASKED_MM * MM):
             found["arm"] = min(found["arm"], point[8] / MM)
+            nearest = min(nearest, point[8] / MM)
         for part, mm in found.items():
             self.cable[part].take(mm, now, where)
         b2 = self._b2_first()
         if b2 is not None and now >= b2:
             self.palm_after_b2.take(found["palm"], now, where)
-        return min(found.values())
+        return nearest
 
     def _near_static(self, now: float, where) -> float:
         sim = self.sim
-        nearest = NEAR_STATIC_MM
+        nearest = 2 * NEAR_STATIC_MM  # asked that far, for when to ask again
         for body in (sim.gripper.body, sim.arm.body):
-            for point in sim.client.getClosestPoints(body, sim.gallows, NEAR_STATIC_MM * MM):
+            for point in sim.client.getClosestPoints(body, sim.gallows, nearest * MM):
                 nearest = min(nearest, point[8] / MM)
-        self.static.take(nearest, now, where)
+        self.static.take(min(nearest, NEAR_STATIC_MM), now, where)
         return nearest
 
     def _closing_now(self, now: float, where) -> Closing:
