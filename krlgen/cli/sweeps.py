@@ -279,19 +279,9 @@ def verify_sweep(
     failed silently, else 0. With `scheduler` (an address) the trials run on that cluster. With
     `report_dir` each trial goes into the study's journal as it finishes; with `resume` the
     trials the journal holds are taken from it, not run again."""
-    import json
     import tempfile
 
-    from verifier.experiments.journal import JournalError
-    from verifier.experiments.sweep import (
-        Terminated,
-        cell_with,
-        conditions_of,
-        parse_vary,
-        programs_for,
-        sweep,
-        table,
-    )
+    from verifier.experiments.sweep import cell_with, conditions_of, parse_vary, programs_for
     from verifier.trial.verify import locate
 
     try:
@@ -343,110 +333,132 @@ def verify_sweep(
             from verifier.trial.report import TrialRecorder
 
             recorders = {n: TrialRecorder(c.cell) for n, c in enumerate(conditions)}
-        arrived = [len(finished)]
-
-        def keep(result) -> None:
-            # The journal's line and the count the interrupt message reports go together: a
-            # Ctrl-C between the two (just as a trial's line appears, when someone watching the
-            # journal reacts) said one trial fewer than the journal holds.
-            with _interrupts_held():
-                if journal is not None:
-                    journal.append(result)
-                arrived[0] += 1
-
-        try:
-            sweep(
-                conditions,
-                folder,
-                trials,
-                seed,
-                jobs,
-                progress=not as_json,
-                only_trial=only_trial,
-                coverage=coverage,
-                faults=faults,
-                model_uncertainty=model_uncertainty,
-                cluster=client,
-                finished=finished,
-                arrived=keep,
-                recorders=recorders,
-            )
-        except JournalError as exc:
-            fail(f"krlgen verify: {exc}")
-        except (KeyboardInterrupt, Terminated) as exc:
-            interrupted(exc, arrived[0] if journal is None else journal.held, total, journal)
-        finally:
-            if journal is not None:
-                journal.close()
-        summaries = [c.summary() for c in conditions]
+        _run_sweep(
+            conditions,
+            folder,
+            trials,
+            seed,
+            jobs,
+            journal,
+            finished,
+            total,
+            progress=not as_json,
+            only_trial=only_trial,
+            coverage=coverage,
+            faults=faults,
+            model_uncertainty=model_uncertainty,
+            cluster=client,
+            recorders=recorders,
+        )
         every = [r for c in conditions for r in c.results]
-        lines = None
-        if coverage:
-            from verifier.trial.coverage import same_program
-
-            # A condition that ran a rebuilt program with other .src text is not the tree's coverage.
-            own = [c.folder is None or same_program(c.folder, folder) for c in conditions]
-            for c in (c for c, ok in zip(conditions, own) if not ok):
-                vary_text = ", ".join(f"{k}={v}" for k, v in c.vary.items())
-                click.echo(f"note: {vary_text} ran a rebuilt .src: not in the coverage", err=True)
-            counted = [r for r in every if own[r.condition]]
-            measured = program_coverage(folder, counted)
-            lines = coverage_lines(measured, as_json)
-        if as_json:
-            shown = trials if only_trial is None else 1
-            document = {"seed": seed, "trials": shown, "conditions": summaries}
-            if lines is not None:
-                document["coverage"] = lines
-            click.echo(json.dumps(document, indent=1))
-        else:
-            click.echo(table(conditions, trials if only_trial is None else 1))
-            if len(conditions) > 1 and only_trial is None:
-                from verifier.experiments.maps import best_table
-
-                click.echo(best_table(conditions))
-            for line in lines or []:
-                click.echo(line)
-
-        def write() -> None:
-            from dataclasses import asdict
-
-            out = Path(report_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            if coverage:
-                write_coverage(report_dir, measured)
-            # One row of results per trial; the lines run are in the coverage (DIR/coverage/).
-            rows = [
-                {
-                    "vary": conditions[r.condition].vary,
-                    **{k: v for k, v in asdict(r).items() if k != "lines_run"},
-                }
-                for r in every
-            ]
-            (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n")
-            from verifier.experiments.maps import write_maps
-            from verifier.trial.report import write_sweep_pictures
-
-            write_sweep_pictures(out, conditions)
-            if recorders:
-                write_replays(out, conditions, recorders)
-            write_maps(out, conditions)  # a study of two keys or more: a map per pair
-            with open(out / "trials.csv", "w", encoding="utf-8") as f:
-                f.write(
-                    "condition,vary,trial,seed,outcome,program_result,agrees,silent_failure,"
-                    "cycle_time_s,error_eta_mm,error_xi_mm,crash,properties_broken\n"
-                )
-                for r in every:
-                    e = r.grasp_error_mm or {}
-                    vary_text = ";".join(
-                        f"{k}={v}" for k, v in conditions[r.condition].vary.items()
-                    )
-                    f.write(
-                        f"{r.condition},{vary_text},{r.trial},{r.seed},{r.outcome or ''},"
-                        f"{'' if r.program_result is None else r.program_result},{r.agrees},"
-                        f"{r.silent_failure},{r.cycle_time_s or ''},{e.get('eta', '')},"
-                        f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')},"
-                        f"{';'.join(n for n, m in (r.margins or {}).items() if m <= 0)}\n"
-                    )
-
-        written(report_dir, write)
+        measured = _sweep_coverage(conditions, folder, every) if coverage else None
+        _show_sweep(conditions, seed, trials, only_trial, measured, as_json)
+        written(
+            report_dir,
+            lambda: _write_sweep_report(Path(report_dir), conditions, every, measured, recorders),
+        )
         finish(passed=not any(r.outcome is None or r.silent_failure or _broke(r) for r in every))
+
+
+def _run_sweep(conditions, folder, trials, seed, jobs, journal, finished, total, **options):
+    """The sweep's trials, each kept in the journal as it arrives; a Ctrl-C or SIGTERM ends the
+    command with the count the journal holds."""
+    from verifier.experiments.journal import JournalError
+    from verifier.experiments.sweep import Terminated, sweep
+
+    arrived = [len(finished)]
+
+    def keep(result) -> None:
+        # The journal's line and the count the interrupt message reports go together: a
+        # Ctrl-C between the two (just as a trial's line appears, when someone watching the
+        # journal reacts) said one trial fewer than the journal holds.
+        with _interrupts_held():
+            if journal is not None:
+                journal.append(result)
+            arrived[0] += 1
+
+    try:
+        sweep(conditions, folder, trials, seed, jobs, finished=finished, arrived=keep, **options)
+    except JournalError as exc:
+        fail(f"krlgen verify: {exc}")
+    except (KeyboardInterrupt, Terminated) as exc:
+        interrupted(exc, arrived[0] if journal is None else journal.held, total, journal)
+    finally:
+        if journal is not None:
+            journal.close()
+
+
+def _sweep_coverage(conditions, folder, every):
+    """--coverage: the tree's lines the trials ran; a condition that ran a rebuilt program with
+    other .src text is not the tree's coverage (a note says so)."""
+    from verifier.trial.coverage import same_program
+
+    own = [c.folder is None or same_program(c.folder, folder) for c in conditions]
+    for c in (c for c, ok in zip(conditions, own) if not ok):
+        vary_text = ", ".join(f"{k}={v}" for k, v in c.vary.items())
+        click.echo(f"note: {vary_text} ran a rebuilt .src: not in the coverage", err=True)
+    return program_coverage(folder, [r for r in every if own[r.condition]])
+
+
+def _show_sweep(conditions, seed, trials, only_trial, measured, as_json) -> None:
+    """The sweep's table (with the best conditions of a grid) or its JSON, and the coverage."""
+    import json
+
+    from verifier.experiments.sweep import table
+
+    shown = trials if only_trial is None else 1
+    lines = None if measured is None else coverage_lines(measured, as_json)
+    if as_json:
+        document = {"seed": seed, "trials": shown, "conditions": [c.summary() for c in conditions]}
+        if lines is not None:
+            document["coverage"] = lines
+        click.echo(json.dumps(document, indent=1))
+        return
+    click.echo(table(conditions, shown))
+    if len(conditions) > 1 and only_trial is None:
+        from verifier.experiments.maps import best_table
+
+        click.echo(best_table(conditions))
+    for line in lines or []:
+        click.echo(line)
+
+
+def _write_sweep_report(out: Path, conditions, every, measured, recorders) -> None:
+    """--report DIR of a sweep: trials.json, trials.csv, the pictures, maps, replays, coverage."""
+    import json
+    from dataclasses import asdict
+
+    from verifier.experiments.maps import write_maps
+    from verifier.trial.report import write_sweep_pictures
+
+    out.mkdir(parents=True, exist_ok=True)
+    if measured is not None:
+        write_coverage(out, measured)
+    # One row of results per trial; the lines run are in the coverage (DIR/coverage/).
+    rows = [
+        {
+            "vary": conditions[r.condition].vary,
+            **{k: v for k, v in asdict(r).items() if k != "lines_run"},
+        }
+        for r in every
+    ]
+    (out / "trials.json").write_text(json.dumps(rows, indent=1) + "\n")
+    write_sweep_pictures(out, conditions)
+    if recorders:
+        write_replays(out, conditions, recorders)
+    write_maps(out, conditions)  # a study of two keys or more: a map per pair
+    with open(out / "trials.csv", "w", encoding="utf-8") as f:
+        f.write(
+            "condition,vary,trial,seed,outcome,program_result,agrees,silent_failure,"
+            "cycle_time_s,error_eta_mm,error_xi_mm,crash,properties_broken\n"
+        )
+        for r in every:
+            e = r.grasp_error_mm or {}
+            vary_text = ";".join(f"{k}={v}" for k, v in conditions[r.condition].vary.items())
+            f.write(
+                f"{r.condition},{vary_text},{r.trial},{r.seed},{r.outcome or ''},"
+                f"{'' if r.program_result is None else r.program_result},{r.agrees},"
+                f"{r.silent_failure},{r.cycle_time_s or ''},{e.get('eta', '')},"
+                f"{e.get('xi', '')},{(r.crash or '').replace(',', ';')},"
+                f"{';'.join(n for n, m in (r.margins or {}).items() if m <= 0)}\n"
+            )
